@@ -132,9 +132,6 @@ class Bench:
             for inp, out in LAYER_LINKS.items():
                 if inp in m.inputs and out in w.outputs:
                     nt.links.new(w.outputs[out], m.inputs[inp])
-            for extra in ("slope_covariance",):
-                if extra in m.inputs:
-                    nt.links.new(w.outputs[extra], m.inputs[extra])
             rough = m.outputs.get("roughness") or w.outputs["roughness"]
             nt.links.new(m.outputs["height"], em.inputs["Color"])
             nt.links.new(rough, em.inputs["Strength"])

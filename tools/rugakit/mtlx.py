@@ -72,7 +72,8 @@ def load_interfaces(shaders: list[str]) -> dict[str, Any]:
 
 def network_order(infos: list[dict[str, Any]], layer_links: dict[str, str]) -> list[dict[str, Any]]:
     """Shaders in layering order: the more of harness.LAYER_LINKS' inputs a shader takes, the later it comes
-    (ruga_wrinkles takes base_height only; ruga_microstructure also wrinkle_amount and compression_dir);
+    (ruga_wrinkles takes base_height and base_gradient; ruga_microstructure also wrinkle_amount,
+    compression_dir and slope_covariance);
     ties keep name order."""
     def takes(info: dict[str, Any]) -> int:
         return sum(1 for p in info["parameters"] if not p["output"] and p["name"] in layer_links)

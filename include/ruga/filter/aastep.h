@@ -68,12 +68,25 @@ float ruga_folded_integral(float edge, float y, float a)
 // runs linearly over [x - w/2, x + w/2] and the value is the mean of r(|y|) there, so a footprint wider than
 // the band {|y| < edge} sees the band's true share, where the plain ramp would count the far side of the
 // kink as band and fade to 1/2.
+// slope: the derivative with respect to x at fixed w, (r(|x + w/2|) - r(|x - w/2|)) / w (the folded
+// integral's derivative is r(|y|)), for analytic derivatives without dual arithmetic; 0 where clamped.
+float ruga_aastep_folded(float edge, float x, float w, float a, output float slope)
+{
+    if (!(w > RUGA_AASTEP_MIN_WIDTH * (fabs(x) + fabs(edge) + a))) {
+        float r = ruga_soft_step(edge, x, a);
+        slope = (a > 0.0 && r > 0.0 && r < 1.0) ? 1.0 / a : 0.0;
+        return r;
+    }
+    float lo = x - 0.5 * w, hi = x + 0.5 * w;
+    float m = (ruga_folded_integral(edge, hi, a) - ruga_folded_integral(edge, lo, a)) / w;
+    slope = (m > 0.0 && m < 1.0) ? (ruga_soft_step(edge, fabs(hi), a) - ruga_soft_step(edge, fabs(lo), a)) / w : 0.0;
+    return clamp(m, 0.0, 1.0);
+}
+
 float ruga_aastep_folded(float edge, float x, float w, float a)
 {
-    if (!(w > RUGA_AASTEP_MIN_WIDTH * (fabs(x) + fabs(edge) + a)))
-        return ruga_soft_step(edge, x, a);
-    float lo = x - 0.5 * w, hi = x + 0.5 * w;
-    return clamp((ruga_folded_integral(edge, hi, a) - ruga_folded_integral(edge, lo, a)) / w, 0.0, 1.0);
+    float slope;
+    return ruga_aastep_folded(edge, x, w, a, slope);
 }
 
 float ruga_aastep_folded(float edge, float x, float w)

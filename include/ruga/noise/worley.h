@@ -37,8 +37,8 @@
 //         Minkowski p >= 1: |v|_p <= |v|_1, so f3 <= 3;  p < 1: |v|_p <= 3^(1/p - 1) |v|_1, so f3 <= 3^(1/p).
 //     In 2D the same argument (C0, both near-face neighbours, and the nearer of the diagonal E and the
 //     far-face neighbour) gives Euclidean 1.8385, squared 3.38, Manhattan 2.5, Chebyshev 1.5. Jitter < 1
-//     only shrinks the cells' point boxes, so every bound still holds. All four cells are in the 3x3x3 block,
-//     so the f3 a 3x3x3 pass finds obeys the same bound.
+//     only shrinks the cells' point boxes, so every bound still holds. All four cells lie in the 2x2x2 block
+//     of C0 and its near-face neighbours, so the f3 a pass over that block finds obeys the same bound.
 //
 // (c) The search radius. Every metric here dominates the largest component, d(v) >= max_i |v_i| (for
 //     squared Euclidean, sqrt(d) >= max_i |v_i|), so a point nearer than f3 lies within R = f3 (sqrt(f3) for
@@ -48,12 +48,15 @@
 //         Manhattan and Minkowski p >= 1: 3 (>= 3, not < 3)                 Minkowski p < 1: ceil(3^(1/p))
 //     2D: 2 for Euclidean, squared and Chebyshev, 3 for Manhattan.
 //
-// The search: pass 1 visits the 27 (9) cells of the 3x3x3 (3x3) block, giving f3' >= f3 (and <= the bound).
-// Pass 2 visits every cell whose point box meets the cube [q - R', q + R'] (R' from f3', so never more than
-// the radius above) except those of pass 1, and skips a cell without hashing it when the metric of the gap
-// from q to the cell's point box (a lower bound of the distance to any point it can hold) is >= the running
-// f3: the early-out by the distance to the nearest unvisited point. Both passes cull that way, so the typical
-// cost is the cells that touch the f3 ball, and most of pass 2 costs only the gap test.
+// The search: pass 1 visits the 8 (4) cells of the near block (C0 and its neighbours across its nearer
+// faces), giving f3' >= f3 (and <= the bound). Pass 2 visits every other cell whose point box meets the cube
+// [q - R', q + R'] (R' from f3', so never more than the radius above), and skips a cell without hashing it when
+// the metric of the gap from q to the cell's point box (a lower bound of the distance to any point it can
+// hold) is >= the running f3: the early-out by the distance to the nearest unvisited point; whole layers and
+// rows are skipped the same way. The near block first makes f3' tight early (about 19 of the 27 cells of the
+// 3x3x3 block are then hashed on average, against 23 in raster order), so most of pass 2 costs only the gap
+// test. Euclidean distances are searched squared (the same order, no square root per cell) and rooted at
+// the end: the same bits as rooting each one.
 
 #ifndef RUGA_NOISE_WORLEY_H
 #define RUGA_NOISE_WORLEY_H
@@ -114,43 +117,69 @@ float ruga_metric_reach(float d, int metric)
     return metric == RUGA_METRIC_SQUARED ? sqrt(max(d, 0.0)) : d;
 }
 
+// Gradient with respect to the query q of the distance d = ruga_metric_distance(v) to a point at v = p - q,
+// for analytic derivatives of Worley distances (no dual arithmetic in the search): -grad_v d, with
+//     euclidean -v/d, squared -2v, manhattan -sign(v), chebyshev -sign(v_i) e_i (i the largest |v_i|),
+//     minkowski -sign(v_i) (|v_i|/d)^(p-1).
+vector ruga_metric_gradient(vector v, float d, int metric, float exponent)
+{
+    if (metric == RUGA_METRIC_SQUARED)
+        return -2.0 * v;
+    if (metric == RUGA_METRIC_MANHATTAN)
+        return -vector(sign(v[0]), sign(v[1]), sign(v[2]));
+    if (metric == RUGA_METRIC_CHEBYSHEV) {
+        float ax = fabs(v[0]), ay = fabs(v[1]), az = fabs(v[2]);
+        if (ax >= ay && ax >= az)
+            return vector(-sign(v[0]), 0, 0);
+        return ay >= az ? vector(0, -sign(v[1]), 0) : vector(0, 0, -sign(v[2]));
+    }
+    if (!(d > 0.0))
+        return vector(0);
+    if (metric == RUGA_METRIC_MINKOWSKI) {
+        float pm1 = clamp(exponent, RUGA_MINKOWSKI_MIN, RUGA_MINKOWSKI_MAX) - 1.0;
+        vector g = vector(0);
+        for (int i = 0; i < 3; i++)  // a zero component contributes 0 (its power is infinite for p < 1)
+            if (v[i] != 0.0)
+                g[i] = -sign(v[i]) * pow(fabs(v[i]) / d, pm1);
+        return g;
+    }
+    return -v / d;
+}
+
 // Per-axis gap from x to the interval [lo, hi] (0 inside).
 float ruga_worley_gap(float x, float lo, float hi)
 {
     return max(0.0, max(lo - x, x - hi));
 }
 
-// Insert d into the sorted f[0] <= f[1] <= f[2] <= f[3].
-void ruga_worley_insert(float d, output float f[4])
+// Insert d, with its difference vector v (feature point - query), into the sorted f[0] <= ... <= f[3] and fv.
+void ruga_worley_insert(float d, vector v, output float f[4], output vector fv[4])
 {
     if (d >= f[3])
         return;
     if (d < f[2]) {
         f[3] = f[2];
+        fv[3] = fv[2];
         if (d < f[1]) {
             f[2] = f[1];
+            fv[2] = fv[1];
             if (d < f[0]) {
                 f[1] = f[0];
+                fv[1] = fv[0];
                 f[0] = d;
+                fv[0] = v;
             } else {
                 f[1] = d;
+                fv[1] = v;
             }
         } else {
             f[2] = d;
+            fv[2] = v;
         }
     } else {
         f[3] = d;
+        fv[3] = v;
     }
-}
-
-// Feature point of the 3D cell (cx, cy, cz) (integer-valued floats).
-point ruga_worley_point3(float cx, float cy, float cz, float jitter, int seed)
-{
-    int state = ruga_cell_seed(int(cx), int(cy), int(cz), seed);
-    float ux = ruga_rand(state);
-    float uy = ruga_rand(state);
-    float uz = ruga_rand(state);
-    return point(cx + 0.5 + jitter * (ux - 0.5), cy + 0.5 + jitter * (uy - 0.5), cz + 0.5 + jitter * (uz - 0.5));
 }
 
 // Feature point of the 2D cell (cx, cy), in components 0 and 1.
@@ -165,7 +194,7 @@ point ruga_worley_point2(float cx, float cy, float jitter, int seed)
 // Visit one 3D cell whose seed's inner hashes hyz = hash(iy ^ hash(iz ^ hash(seed))) are given (the same bits
 // as ruga_cell_seed, hoisted out of the loops by the caller).
 void ruga_worley_visit3h(point q, float cx, float cy, float cz, int hyz, float lo, float hi, float jitter,
-                         int metric, float exponent, output float f[4])
+                         int metric, float exponent, output float f[4], output vector fv[4])
 {
     vector gap = vector(ruga_worley_gap(q[0], cx + lo, cx + hi), ruga_worley_gap(q[1], cy + lo, cy + hi),
                         ruga_worley_gap(q[2], cz + lo, cz + hi));
@@ -175,112 +204,117 @@ void ruga_worley_visit3h(point q, float cx, float cy, float cz, int hyz, float l
     float ux = ruga_rand(state);
     float uy = ruga_rand(state);
     float uz = ruga_rand(state);
-    point fp = point(cx + 0.5 + jitter * (ux - 0.5), cy + 0.5 + jitter * (uy - 0.5), cz + 0.5 + jitter * (uz - 0.5));
-    ruga_worley_insert(ruga_metric_distance(fp - q, metric, exponent), f);
-}
-
-// Visit one 3D cell: skip it when no point of its box can beat f[3], else insert its point's distance.
-void ruga_worley_visit3(point q, float cx, float cy, float cz, float lo, float hi, float jitter, int metric,
-                        float exponent, int seed, output float f[4])
-{
-    vector gap = vector(ruga_worley_gap(q[0], cx + lo, cx + hi), ruga_worley_gap(q[1], cy + lo, cy + hi),
-                        ruga_worley_gap(q[2], cz + lo, cz + hi));
-    if (ruga_metric_distance(gap, metric, exponent) >= f[3])
-        return;
-    point fp = ruga_worley_point3(cx, cy, cz, jitter, seed);
-    ruga_worley_insert(ruga_metric_distance(fp - q, metric, exponent), f);
+    vector v = point(cx + 0.5 + jitter * (ux - 0.5), cy + 0.5 + jitter * (uy - 0.5), cz + 0.5 + jitter * (uz - 0.5)) - q;
+    ruga_worley_insert(ruga_metric_distance(v, metric, exponent), v, f, fv);
 }
 
 void ruga_worley_visit2(point q, float cx, float cy, float lo, float hi, float jitter, int metric, float exponent,
-                        int seed, output float f[4])
+                        int seed, output float f[4], output vector fv[4])
 {
     vector gap = vector(ruga_worley_gap(q[0], cx + lo, cx + hi), ruga_worley_gap(q[1], cy + lo, cy + hi), 0);
     if (ruga_metric_distance(gap, metric, exponent) >= f[3])
         return;
     point fp = ruga_worley_point2(cx, cy, jitter, seed);
-    ruga_worley_insert(ruga_metric_distance(vector(fp[0] - q[0], fp[1] - q[1], 0), metric, exponent), f);
+    vector v = vector(fp[0] - q[0], fp[1] - q[1], 0);
+    ruga_worley_insert(ruga_metric_distance(v, metric, exponent), v, f, fv);
 }
 
-// f0..f3 at q (domain units: one cell per unit) in 3D. jitter in [0, 1]; metric from ruga_metric_id;
+// f0..f3 at q (domain units: one cell per unit) in 3D, and fv[k], the difference vector from q to the k-th
+// nearest feature point (for gradients: ruga_metric_gradient). jitter in [0, 1]; metric from ruga_metric_id;
 // exponent for Minkowski. Non-finite q gives zeros.
-void ruga_worley3(point q, float jitter, int metric, float exponent, int seed, output float f[4])
+void ruga_worley3(point q, float jitter, int metric, float exponent, int seed, output float f[4],
+                  output vector fv[4])
 {
-    for (int k = 0; k < 4; k++)
+    for (int k = 0; k < 4; k++) {
         f[k] = 1e30;
+        fv[k] = vector(0);
+    }
     if (!isfinite(q[0] + q[1] + q[2])) {
         for (int k = 0; k < 4; k++)
             f[k] = 0.0;
         return;
     }
+    int sm = metric == RUGA_METRIC_EUCLIDEAN ? RUGA_METRIC_SQUARED : metric;  // the metric searched
     float J = clamp(jitter, 0.0, 1.0);
     float lo = 0.5 - 0.5 * J, hi = 0.5 + 0.5 * J;  // a cell's points lie in [c + lo, c + hi] per axis
     float cx = floor(q[0]), cy = floor(q[1]), cz = floor(q[2]);
-    // pass 1: the 3x3x3 block, own cell first so the culling starts early
-    // (the cell seeds' inner hashes hoisted: one per z layer, one per (y, z) row; the same bits)
+    int ni = q[0] - cx < 0.5 ? -1 : 1, nj = q[1] - cy < 0.5 ? -1 : 1, nk = q[2] - cz < 0.5 ? -1 : 1;
+    // (the cell seeds' inner hashes hoisted: one per z layer, one per (y, z) row; the same bits as
+    // ruga_cell_seed)
     int hseed = ruga_hash(seed);
-    int hz0 = ruga_hash(int(cz) ^ hseed);
-    ruga_worley_visit3h(q, cx, cy, cz, ruga_hash(int(cy) ^ hz0), lo, hi, J, metric, exponent, f);
-    for (int k = -1; k <= 1; k++) {
-        int hz = k == 0 ? hz0 : ruga_hash(int(cz + k) ^ hseed);
-        for (int j = -1; j <= 1; j++) {
-            int hyz = ruga_hash(int(cy + j) ^ hz);
-            for (int i = -1; i <= 1; i++)
-                if (i != 0 || j != 0 || k != 0)
-                    ruga_worley_visit3h(q, cx + i, cy + j, cz + k, hyz, lo, hi, J, metric, exponent, f);
+    // pass 1: the near block
+    for (int kk = 0; kk < 2; kk++) {
+        int hz = ruga_hash(int(cz + kk * nk) ^ hseed);
+        for (int jj = 0; jj < 2; jj++) {
+            int hyz = ruga_hash(int(cy + jj * nj) ^ hz);
+            for (int ii = 0; ii < 2; ii++)
+                ruga_worley_visit3h(q, cx + ii * ni, cy + jj * nj, cz + kk * nk, hyz, lo, hi, J, sm, exponent, f, fv);
         }
     }
-    // pass 2: the rest of the cube of half-width R around q ((c) above), culled by the gap test
-    float R = ruga_metric_reach(f[3], metric);
+    // pass 2: the rest of the cube of half-width R around q ((c) above); a z layer or (y, z) row whose gap
+    // alone reaches f3 holds no nearer point and is skipped before hashing
+    float R = ruga_metric_reach(f[3], sm);
     int i0 = int(floor(q[0] - R - hi) - cx), i1 = int(floor(q[0] + R - lo) - cx);
     int j0 = int(floor(q[1] - R - hi) - cy), j1 = int(floor(q[1] + R - lo) - cy);
     int k0 = int(floor(q[2] - R - hi) - cz), k1 = int(floor(q[2] + R - lo) - cz);
-    if (i0 >= -1 && i1 <= 1 && j0 >= -1 && j1 <= 1 && k0 >= -1 && k1 <= 1)
-        return;  // the f3 ball lies inside the 3x3x3 block: nothing outside it can be nearer
-    // (a z layer or (y, z) row whose gap alone reaches f3 holds no nearer point: skipped before hashing)
     for (int k = k0; k <= k1; k++) {
         float gz = ruga_worley_gap(q[2], cz + k + lo, cz + k + hi);
-        if (ruga_metric_distance(vector(0, 0, gz), metric, exponent) >= f[3])
+        if (ruga_metric_distance(vector(0, 0, gz), sm, exponent) >= f[3])
             continue;
         int hz = ruga_hash(int(cz + k) ^ hseed);
+        int knear = k == 0 || k == nk;
         for (int j = j0; j <= j1; j++) {
             float gy = ruga_worley_gap(q[1], cy + j + lo, cy + j + hi);
-            if (ruga_metric_distance(vector(0, gy, gz), metric, exponent) >= f[3])
+            if (ruga_metric_distance(vector(0, gy, gz), sm, exponent) >= f[3])
                 continue;
             int hyz = ruga_hash(int(cy + j) ^ hz);
+            int jknear = knear && (j == 0 || j == nj);
             for (int i = i0; i <= i1; i++)
-                if (abs(i) > 1 || abs(j) > 1 || abs(k) > 1)
-                    ruga_worley_visit3h(q, cx + i, cy + j, cz + k, hyz, lo, hi, J, metric, exponent, f);
+                if (!(jknear && (i == 0 || i == ni)))
+                    ruga_worley_visit3h(q, cx + i, cy + j, cz + k, hyz, lo, hi, J, sm, exponent, f, fv);
         }
     }
+    if (metric == RUGA_METRIC_EUCLIDEAN)
+        for (int k = 0; k < 4; k++)
+            f[k] = sqrt(f[k]);
 }
 
-// f0..f3 at (q[0], q[1]) in 2D.
-void ruga_worley2(point q, float jitter, int metric, float exponent, int seed, output float f[4])
+// f0..f3 and fv at (q[0], q[1]) in 2D (fv in components 0 and 1).
+void ruga_worley2(point q, float jitter, int metric, float exponent, int seed, output float f[4],
+                  output vector fv[4])
 {
-    for (int k = 0; k < 4; k++)
+    for (int k = 0; k < 4; k++) {
         f[k] = 1e30;
+        fv[k] = vector(0);
+    }
     if (!isfinite(q[0] + q[1])) {
         for (int k = 0; k < 4; k++)
             f[k] = 0.0;
         return;
     }
+    int sm = metric == RUGA_METRIC_EUCLIDEAN ? RUGA_METRIC_SQUARED : metric;
     float J = clamp(jitter, 0.0, 1.0);
     float lo = 0.5 - 0.5 * J, hi = 0.5 + 0.5 * J;
     float cx = floor(q[0]), cy = floor(q[1]);
-    ruga_worley_visit2(q, cx, cy, lo, hi, J, metric, exponent, seed, f);
-    for (int i = -1; i <= 1; i++)
-        for (int j = -1; j <= 1; j++)
-            if (i != 0 || j != 0)
-                ruga_worley_visit2(q, cx + i, cy + j, lo, hi, J, metric, exponent, seed, f);
-    float R = ruga_metric_reach(f[3], metric);
+    int ni = q[0] - cx < 0.5 ? -1 : 1, nj = q[1] - cy < 0.5 ? -1 : 1;
+    for (int jj = 0; jj < 2; jj++)
+        for (int ii = 0; ii < 2; ii++)
+            ruga_worley_visit2(q, cx + ii * ni, cy + jj * nj, lo, hi, J, sm, exponent, seed, f, fv);
+    float R = ruga_metric_reach(f[3], sm);
     int i0 = int(floor(q[0] - R - hi) - cx), i1 = int(floor(q[0] + R - lo) - cx);
     int j0 = int(floor(q[1] - R - hi) - cy), j1 = int(floor(q[1] + R - lo) - cy);
-    if (i0 >= -1 && i1 <= 1 && j0 >= -1 && j1 <= 1)
-        return;
-    for (int i = i0; i <= i1; i++)
-        for (int j = j0; j <= j1; j++)
-            if (abs(i) > 1 || abs(j) > 1)
-                ruga_worley_visit2(q, cx + i, cy + j, lo, hi, J, metric, exponent, seed, f);
+    for (int j = j0; j <= j1; j++) {
+        float gy = ruga_worley_gap(q[1], cy + j + lo, cy + j + hi);
+        if (ruga_metric_distance(vector(0, gy, 0), sm, exponent) >= f[3])
+            continue;
+        int jnear = j == 0 || j == nj;
+        for (int i = i0; i <= i1; i++)
+            if (!(jnear && (i == 0 || i == ni)))
+                ruga_worley_visit2(q, cx + i, cy + j, lo, hi, J, sm, exponent, seed, f, fv);
+    }
+    if (metric == RUGA_METRIC_EUCLIDEAN)
+        for (int k = 0; k < 4; k++)
+            f[k] = sqrt(f[k]);
 }
 
 // ---------------------------------------------------------------------------------------------------------
@@ -337,7 +371,16 @@ void ruga_metric_ball(int metric, float exponent, int dims, output float V, outp
     V = exp(n * (M_LN2 + ruga_lgamma(1.0 + 1.0 / p)) - ruga_lgamma(1.0 + n / p));
 }
 
+// One Gauss-Laguerre node of the integral below, at u = ut + x (weight w applied by the caller).
+float ruga_worley_plateau_term(float x, float ut, float te, float V, float alpha)
+{
+    float u = ut + x;
+    float f = pow(u / V, 1.0 / alpha);
+    return V * pow(f - te, alpha) * exp(u - V * pow(f + te, alpha));
+}
+
 // Expected hard product of Eq. 6's steps at threshold t over the whole domain (the share of plateau).
+// Written without loops or arrays: with uniform parameters OSL's runtime optimizer folds it to a constant.
 float ruga_worley_plateau_mean(float t, float jitter, int metric, float exponent, int dims)
 {
     if (!(t > 0.0))
@@ -346,17 +389,15 @@ float ruga_worley_plateau_mean(float t, float jitter, int metric, float exponent
     ruga_metric_ball(metric, exponent, dims, V, alpha);
     float J = clamp(jitter, 0.0, 1.0);
     float te = t * (dims == 3 ? 0.78 + 0.17 * J : 0.74 + 0.23 * J);
-    float xs[8] = { 0.1702796323, 0.9037017768, 2.25108663, 4.26670017, 7.045905402, 10.75851601, 15.74067864,
-                    22.86313174 };
-    float ws[8] = { 0.3691885893, 0.4187867808, 0.1757949866, 0.03334349226, 0.002794536235, 9.076508773e-05,
-                    8.485746716e-07, 1.048001175e-09 };
     float ut = V * pow(te, alpha);
-    float sum = 0.0;
-    for (int i = 0; i < 8; i++) {
-        float u = ut + xs[i];
-        float f = pow(u / V, 1.0 / alpha);
-        sum += ws[i] * V * pow(f - te, alpha) * exp(u - V * pow(f + te, alpha));
-    }
+    float sum = 0.3691885893 * ruga_worley_plateau_term(0.1702796323, ut, te, V, alpha)
+              + 0.4187867808 * ruga_worley_plateau_term(0.9037017768, ut, te, V, alpha)
+              + 0.1757949866 * ruga_worley_plateau_term(2.25108663, ut, te, V, alpha)
+              + 0.03334349226 * ruga_worley_plateau_term(4.26670017, ut, te, V, alpha)
+              + 0.002794536235 * ruga_worley_plateau_term(7.045905402, ut, te, V, alpha)
+              + 9.076508773e-05 * ruga_worley_plateau_term(10.75851601, ut, te, V, alpha)
+              + 8.485746716e-07 * ruga_worley_plateau_term(15.74067864, ut, te, V, alpha)
+              + 1.048001175e-09 * ruga_worley_plateau_term(22.86313174, ut, te, V, alpha);
     return clamp(exp(-ut) * sum, 0.0, 1.0);
 }
 

@@ -43,6 +43,13 @@ def to_unit(h) -> np.ndarray:
     return (_u32(h) >> np.uint32(8)).astype(np.float64) / 16777216.0
 
 
+def to_unit3(h) -> np.ndarray:
+    """ruga_hash_to_unit3: bits 31-22, 21-12, 11-2 as floats in (0, 1), centred in their 1/1024 bins; (..., 3)."""
+    h = _u32(h)
+    fields = [(h >> np.uint32(s)) & np.uint32(1023) for s in (22, 12, 2)]
+    return np.stack([f.astype(np.float64) / 1024.0 + 0.5 / 1024.0 for f in fields], -1)
+
+
 class Stream:
     """ruga_rand: a per-cell stream of uniform numbers."""
 
@@ -61,7 +68,7 @@ def cell_seed(ix, iy, iz, seed) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------------------------------ Worley
-# Reference of include/ruga/noise/worley.h: the same feature points (same hash, same stream), distances by
+# Reference of include/ruga/noise/worley.h: the same feature points (same hash, same bits), distances by
 # brute force over a cube of cells large enough for any of the metrics (see worley.h for the bound).
 
 METRICS = ("euclidean", "squared", "manhattan", "chebyshev", "minkowski")
@@ -70,16 +77,16 @@ METRICS = ("euclidean", "squared", "manhattan", "chebyshev", "minkowski")
 def feature_points(cells, jitter: float, seed: int, dims: int = 3) -> np.ndarray:
     """Feature point of each integer cell (..., 3) (dims 2: z ignored, cells hashed as (ix, iy, 0)).
 
-    OSL: state = ruga_cell_seed(ix, iy, iz, seed); point = cell + 0.5 + jitter * (rand - 0.5) per axis,
-    the rands drawn x, y, z in that order (x, y in 2D).
+    OSL: u = ruga_hash_to_unit3(ruga_cell_seed(ix, iy, iz, seed)); point = cell + 0.5 + jitter * (u - 0.5)
+    per axis (u's x, y in 2D).
     """
     c = np.asarray(cells, dtype=np.int64)
     iz = c[..., 2] if dims == 3 else np.zeros_like(c[..., 0])
-    s = Stream(cell_seed(c[..., 0], c[..., 1], iz, seed))
+    u = to_unit3(cell_seed(c[..., 0], c[..., 1], iz, seed))
     out = np.zeros(c.shape[:-1] + (3,), np.float64)
     j = np.float32(jitter)
     for k in range(dims):
-        r = s.rand().astype(np.float32)
+        r = u[..., k].astype(np.float32)
         # float32 arithmetic, in the order the header evaluates it
         out[..., k] = (c[..., k].astype(np.float32) + np.float32(0.5) + j * (r - np.float32(0.5))).astype(np.float64)
     return out

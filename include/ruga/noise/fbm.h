@@ -4,7 +4,7 @@
 // Signed vector fBm with a fixed gain per octave, for domain distortion: sum_k gain^k n(lacunarity^k p + o_k),
 // n = OSL's vector noise("snoise") (each component signed, about [-1, 1]), normalised by sum_k gain^k so the
 // amplitude does not depend on the number of octaves. o_k are per-octave offsets drawn from the seed
-// (ruga_rand), so seeds give independent fields and the octaves do not line up at the origin.
+// (ruga_hash_to_unit3), so seeds give independent fields and the octaves do not line up at the origin.
 // Octaves finer than the footprint can resolve fade out by the footprint filter's gain at their frequency
 // (include/ruga/filter/footprint.h): a warp finer than a pixel only adds aliasing.
 
@@ -19,9 +19,7 @@
 // Offset of octave k for a seed: a point in [-1000, 1000)^3 (far from the lattice of the other octaves).
 vector ruga_fbm_offset(int seed, int k)
 {
-    int state = ruga_hash(seed, k, 0x5eed);
-    float x = ruga_rand(state), y = ruga_rand(state), z = ruga_rand(state);
-    return 2000.0 * (vector(x, y, z) - vector(0.5));
+    return 2000.0 * (ruga_hash_to_unit3(ruga_hash(ruga_hash(seed ^ 0x5eed) + k * 1013904223)) - vector(0.5));
 }
 
 // 3D vector fBm at p (noise units). var: isotropic footprint variance in the same units (0: unfiltered).

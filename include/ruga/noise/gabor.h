@@ -74,10 +74,19 @@ ruga_gabor_params ruga_gabor_setup(float freq, float bandwidth, float impulses, 
     return g;
 }
 
-// Impulse count of a cell: floor(m + u), u uniform, so the mean is exactly m.
-int ruga_gabor_count(float m, output int state)
+// Impulse count of a cell from its hash: floor(m + u), u uniform, so the mean is exactly m.
+int ruga_gabor_count(float m, int state)
 {
-    return int(floor(m + ruga_rand(state)));
+    return int(floor(m + ruga_hash_to_unit(state)));
+}
+
+// Hash of impulse s of a cell: its position from the hash's three 10-bit fields (ruga_hash_to_unit3), its weight
+// from a hash of that, drawn only for impulses whose kernel reaches the point (most do not: a hash per
+// number would dominate the cost).
+#define RUGA_GABOR_STREAM 1013904223
+int ruga_gabor_impulse(int state, int s)
+{
+    return ruga_hash(state + (s + 1) * RUGA_GABOR_STREAM);
 }
 
 // 3D noise at p (domain units) with frequency direction d (unit); returns the normalised value and its
@@ -114,12 +123,12 @@ float ruga_gabor3(ruga_gabor_params g, point p, vector d, output vector grad)
                 int state = ruga_hash(int(cell[0]) ^ hyz);
                 int n = ruga_gabor_count(g.m, state);
                 for (int s = 0; s < n; s++) {
-                    float ux = ruga_rand(state), uy = ruga_rand(state), uz = ruga_rand(state);
-                    float w = 2.0 * ruga_rand(state) - 1.0;
-                    vector x = p - (cell + vector(ux, uy, uz)) * g.r;
+                    int h = ruga_gabor_impulse(state, s);
+                    vector x = p - (cell + ruga_hash_to_unit3(h)) * g.r;
                     float x2 = dot(x, x);
                     if (x2 >= r2)
                         continue;
+                    float w = 2.0 * ruga_hash_to_unit(ruga_hash(h)) - 1.0;
                     float win = 1.0 - x2 * rinv2;
                     float e = w * exp(k * x2) * win * win;
                     float de = 2.0 * k - 4.0 * rinv2 / win;  // d(ln envelope)/d(x2) * 2 = grad coefficient of x
@@ -160,12 +169,14 @@ float ruga_gabor2(ruga_gabor_params g, point p, vector d, output vector grad)
             int state = ruga_hash(int(cx + i) ^ hy);
             int n = ruga_gabor_count(g.m, state);
             for (int s = 0; s < n; s++) {
-                float xx = p[0] - (cx + i + ruga_rand(state)) * g.r;
-                float xy = p[1] - (cy + j + ruga_rand(state)) * g.r;
-                float w = 2.0 * ruga_rand(state) - 1.0;
+                int h = ruga_gabor_impulse(state, s);
+                vector u = ruga_hash_to_unit3(h);
+                float xx = p[0] - (cx + i + u[0]) * g.r;
+                float xy = p[1] - (cy + j + u[1]) * g.r;
                 float x2 = xx * xx + xy * xy;
                 if (x2 >= r2)
                     continue;
+                float w = 2.0 * ruga_hash_to_unit(ruga_hash(h)) - 1.0;
                 float win = 1.0 - x2 * rinv2;
                 float e = w * exp(k * x2) * win * win;
                 float de = 2.0 * k - 4.0 * rinv2 / win;

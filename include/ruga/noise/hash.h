@@ -37,6 +37,15 @@ float ruga_hash_to_unit(int h)
     return float(ruga_lsr(h, 8)) * (1.0 / 16777216.0);
 }
 
+// Three uniforms in (0, 1) from one hash, 10 bits each (bits 31-22, 21-12 and 11-2), centred in their 1/1024
+// bins (exact in float): random positions at 1/1024 of a cell, where a hash per coordinate would dominate
+// the cost of the noises that draw many points (Worley feature points, Gabor impulses).
+vector ruga_hash_to_unit3(int h)
+{
+    return vector(float(ruga_lsr(h, 22)), float((h >> 12) & 1023), float((h >> 2) & 1023)) * (1.0 / 1024.0)
+         + vector(0.5 / 1024.0);
+}
+
 // A stream of random numbers for one cell: state starts at hash(cell, seed), each call advances it.
 float ruga_rand(output int state)
 {

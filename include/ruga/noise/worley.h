@@ -4,8 +4,8 @@
 // Worley (cellular) noise, 3D and 2D: the distances f0 <= f1 <= f2 <= f3 from a point to its four nearest
 // feature points, exact in every case, in five metrics that all use every component of the difference
 // (MaterialX's genosl 3D Manhattan/Chebyshev distances drop z; these do not). One feature point per unit
-// cell: cell c holds c + 0.5 + jitter (u - 0.5), u uniform in [0, 1)^dims from ruga_cell_seed/ruga_rand
-// (include/ruga/noise/hash.h), drawn x, y, z in that order, so tools/rugakit/noise_ref.py reproduces every
+// cell: cell c holds c + 0.5 + jitter (u - 0.5), u = ruga_hash_to_unit3(ruga_cell_seed(c, seed)), 10 bits per
+// axis (include/ruga/noise/hash.h; one hash per visited cell), so tools/rugakit/noise_ref.py reproduces every
 // point and distance. The 2D variant hashes cell (ix, iy, 0) and uses components 0 and 1.
 //
 // ---------------------------------------------------------------------------------------------------------
@@ -185,10 +185,8 @@ void ruga_worley_insert(float d, vector v, output float f[4], output vector fv[4
 // Feature point of the 2D cell (cx, cy), in components 0 and 1.
 point ruga_worley_point2(float cx, float cy, float jitter, int seed)
 {
-    int state = ruga_cell_seed(int(cx), int(cy), 0, seed);
-    float ux = ruga_rand(state);
-    float uy = ruga_rand(state);
-    return point(cx + 0.5 + jitter * (ux - 0.5), cy + 0.5 + jitter * (uy - 0.5), 0);
+    vector u = ruga_hash_to_unit3(ruga_cell_seed(int(cx), int(cy), 0, seed));
+    return point(cx + 0.5 + jitter * (u[0] - 0.5), cy + 0.5 + jitter * (u[1] - 0.5), 0);
 }
 
 // Visit one 3D cell whose seed's inner hashes hyz = hash(iy ^ hash(iz ^ hash(seed))) are given (the same bits
@@ -200,11 +198,8 @@ void ruga_worley_visit3h(point q, float cx, float cy, float cz, int hyz, float l
                         ruga_worley_gap(q[2], cz + lo, cz + hi));
     if (ruga_metric_distance(gap, metric, exponent) >= f[3])
         return;
-    int state = ruga_hash(int(cx) ^ hyz);
-    float ux = ruga_rand(state);
-    float uy = ruga_rand(state);
-    float uz = ruga_rand(state);
-    vector v = point(cx + 0.5 + jitter * (ux - 0.5), cy + 0.5 + jitter * (uy - 0.5), cz + 0.5 + jitter * (uz - 0.5)) - q;
+    vector u = ruga_hash_to_unit3(ruga_hash(int(cx) ^ hyz));
+    vector v = point(cx + 0.5 + jitter * (u[0] - 0.5), cy + 0.5 + jitter * (u[1] - 0.5), cz + 0.5 + jitter * (u[2] - 0.5)) - q;
     ruga_worley_insert(ruga_metric_distance(v, metric, exponent), v, f, fv);
 }
 

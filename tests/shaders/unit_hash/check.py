@@ -26,12 +26,15 @@ def check_bit_exact(ctx):
         r = ctx.images[f"{name}.r"].reshape(-1, 3).astype(np.float64)
         for k in range(3):
             assert np.array_equal(r[:, k], stream.rand()), f"{name}: random number {k} differs"
+        u3 = ctx.images[f"{name}.u3"].reshape(-1, 3).astype(np.float64)
+        assert np.array_equal(u3, N.to_unit3(h3)), f"{name}: ruga_hash_to_unit3 differs from NumPy"
 
 
 def check_uniformity(ctx):
-    r = ctx.images["seed0.r"].reshape(-1).astype(np.float64)
-    hist, _ = np.histogram(r, bins=16, range=(0, 1))
-    expected = r.size / 16
-    chi2 = ((hist - expected) ** 2 / expected).sum()
-    assert chi2 < 40, f"random numbers not uniform (chi2 = {chi2:.1f} on 15 dof)"
+    for out in ("r", "u3"):
+        r = ctx.images[f"seed0.{out}"].reshape(-1).astype(np.float64)
+        hist, _ = np.histogram(r, bins=16, range=(0, 1))
+        expected = r.size / 16
+        chi2 = ((hist - expected) ** 2 / expected).sum()
+        assert chi2 < 40, f"{out}: random numbers not uniform (chi2 = {chi2:.1f} on 15 dof)"
     assert not np.array_equal(ctx.images["seed0.r"], ctx.images["seed7.r"]), "seed has no effect"

@@ -22,11 +22,14 @@ def _h(ctx, name):
 
 
 def _structure_direction(h, px_x, px_y):
-    """Dominant gradient direction (unit 2-vector, rest-space axes x right, y up) of an image by its
-    structure tensor; pixel sizes px_x, px_y in rest units."""
-    gy, gx = np.gradient(h, px_y, px_x)  # rows go down: y up is -row
-    gy = -gy
-    J = np.array([[np.mean(gx * gx), np.mean(gx * gy)], [np.mean(gx * gy), np.mean(gy * gy)]])
+    """Dominant gradient direction (unit 2-vector, rest-space axes x right, y up) of an image, or of a list of
+    images (realisations of the same field: their structure tensors pooled), by the structure tensor; pixel
+    sizes px_x, px_y in rest units."""
+    J = np.zeros((2, 2))
+    for img in (h if isinstance(h, list) else [h]):
+        gy, gx = np.gradient(img, px_y, px_x)  # rows go down: y up is -row
+        gy = -gy
+        J += np.array([[np.mean(gx * gx), np.mean(gx * gy)], [np.mean(gx * gy), np.mean(gy * gy)]])
     w, v = np.linalg.eigh(J)
     coherence = (w[1] - w[0]) / (w[1] + w[0])
     return v[:, 1], coherence
@@ -83,11 +86,14 @@ def check_crests_run_across_compression(ctx):
 def check_follows_the_bend(ctx):
     # elbow: compressed on the inside of the bend (s near 0 and 1, theta = 0); compression is axial, i.e.
     # along t. Rest pixel sizes: s spans the circumference 2 pi R, t the length L.
+    # Three seeds pooled: one realisation's direction estimate scatters by several degrees (coherence ~0.1
+    # over this strip; seeds 0-3 alone gave 0.9-5.0 deg), the pooled one by about a degree.
     comp = ctx.images["elbow25.compression"][..., 0]
     h = _h(ctx, "elbow25")
     W = h.shape[1]
     inside = np.r_[0:W // 8, W - W // 8:W]
-    d, coh = _structure_direction(h[:, inside], 2 * np.pi * 0.04 / W, 0.4 / h.shape[0])
+    strips = [_h(ctx, n)[:, inside] for n in ("elbow25", "elbow25_seed1", "elbow25_seed2")]
+    d, coh = _structure_direction(strips, 2 * np.pi * 0.04 / W, 0.4 / h.shape[0])
     ang = np.degrees(np.arccos(min(1.0, abs(d[1]))))
     assert ang < 5, f"elbow: gradient {ang:.2f} deg off the axial compression"
     outside = slice(3 * W // 8, 5 * W // 8)  # stretched side

@@ -51,6 +51,36 @@ def check_every_metric_matches_numpy(ctx):
     assert misses[("manhattan", 3)] > 0 and misses[("euclidean", 2)] > 0
 
 
+def check_gradients_match_finite_differences(ctx):
+    """ruga_metric_gradient of the nearest and fourth-nearest feature points (the analytic derivatives the
+    microstructure uses instead of dual arithmetic) against central differences of the NumPy brute force,
+    at the test points where the differences are smooth: both one-sided differences agree,
+    i.e. no Voronoi boundary or metric kink within the step."""
+    for name, (metric, ex, jitter, seed) in BAKES.items():
+        q, _, _, _ = _get(ctx, name, 3)
+        q = q[:600]
+        got = {k: ctx.images[f"{name}.{g}"].reshape(-1, 3)[:600].astype(np.float64) for k, g in ((0, "g0"), (3, "g3"))}
+        f = N.worley(q, jitter, metric, ex, seed, 3)
+        fd = np.zeros((len(q), 4, 3))
+        smooth = np.ones((len(q), 4), bool)
+        for i in range(3):
+            # perturbed points exact in float32, as the shader sees them; steps measured after rounding
+            qp, qm = q.copy(), q.copy()
+            qp[:, i] = (q[:, i] + 1e-3).astype(np.float32)
+            qm[:, i] = (q[:, i] - 1e-3).astype(np.float32)
+            fp, fm = N.worley(qp, jitter, metric, ex, seed, 3), N.worley(qm, jitter, metric, ex, seed, 3)
+            hp, hm = (qp[:, i] - q[:, i])[:, None], (q[:, i] - qm[:, i])[:, None]
+            fwd, bwd = (fp - f) / hp, (f - fm) / hm
+            fd[:, :, i] = (fp - fm) / (hp + hm)
+            smooth &= np.abs(fwd - bwd) < 2e-2 * (1 + np.abs(fd[:, :, i]))
+        for k, g in got.items():
+            ok = smooth[:, k]
+            err = np.abs(g[ok] - fd[ok, k]).max(1) / (1 + np.abs(fd[ok, k]).max(1))
+            print(f"  {name:13s} grad f{k}: max error {err.max():.2g} at {ok.sum()} smooth points")
+            assert ok.sum() > 0.5 * len(q), f"{name}: too few smooth points ({ok.sum()})"
+            assert err.max() < 2e-2, f"{name}: gradient of f{k} differs from central differences by {err.max():.3g}"
+
+
 def check_inputs_cover_boundaries_and_signs(ctx):
     q, _, _, _ = _get(ctx, "euclidean", 3)
     on_lattice = (q * 4 == np.round(q * 4)).all(1)

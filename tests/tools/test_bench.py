@@ -28,3 +28,9 @@ def test_bench_quick_writes_valid_json(tmp_path):
     assert {"bump", "displacement", "image_rmse"} <= rec["displacement"].keys()
     assert rec["harness"]["warm_bakes_per_s"] > 0
     assert png.stat().st_size > 1000
+    growth = {(g["shader"], g["param"]) for g in rec["growth"]}
+    assert {("ruga_wrinkles", "impulses"), ("ruga_microstructure", "cell_octaves"),
+            ("ruga_microstructure", "distortion_octaves"), ("network", "resolution")} <= growth, growth
+    res = sorted(g["value"] for g in rec["growth"] if g["param"] == "resolution")
+    assert res == [64, 128, 256], f"network resolutions {res}"
+    assert all(math.isfinite(g["ns_per_sample"]) and g["ns_per_sample"] >= 0 for g in rec["growth"])

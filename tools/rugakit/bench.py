@@ -318,26 +318,41 @@ def _harness_cost(quick: bool) -> dict[str, float]:
 
 
 def _growth(bench: Bench) -> list[dict[str, Any]]:
-    """Cost of ruga_wrinkles with impulses, of ruga_microstructure with octaves, and of resolution."""
+    """Cost of ruga_wrinkles with impulses, of ruga_microstructure with its cell and distortion octaves, and of
+    the full network with resolution (same spp: the per-sample cost falls as neighbouring samples grow
+    coherent and the footprint filters fade fewer octaves)."""
     rows = []
     setups = bench.setups()
-    samples = bench.res * bench.res * bench.spp
-    bench._material(setups["constant_osl"][1])
-    base = min(bench.time_render("osl") for _ in range(2))
     W = bench.iface["ruga_wrinkles"].path
     M = bench.iface["ruga_microstructure"].path
-    cases = [("ruga_wrinkles", "impulses", v, W, "height") for v in (4, 8, 16)]
-    oct_param = "distortion_octaves" if "distortion_octaves" in bench.iface["ruga_microstructure"].inputs else None
-    if oct_param:
-        cases += [("ruga_microstructure", oct_param, v, M, "height") for v in (1, 3, 5)]
-    for shader, param, value, path, output in cases:
-        def build(nt, em, path=path, param=param, value=value, output=output):
-            nt.links.new(bench._script(nt, path, {param: value}).outputs[output], em.inputs["Color"])
+    cases: list[tuple[str, str, Any, Callable[[Any, Any], None]]] = []
+    for shader, path, param, values in (("ruga_wrinkles", W, "impulses", (4, 8, 16)),
+                                         ("ruga_microstructure", M, "cell_octaves", (1, 2, 3)),
+                                         ("ruga_microstructure", M, "distortion_octaves", (1, 3, 5))):
+        for v in values:
+            def build(nt, em, path=path, param=param, v=v):
+                nt.links.new(bench._script(nt, path, {param: v}).outputs["height"], em.inputs["Color"])
+            cases.append((shader, param, v, build))
+    full = bench.res
+    cases += [("network", "resolution", r, setups["network"][1]) for r in (full // 4, full // 2)]
+
+    def timed(build: Callable[[Any, Any], None]) -> float:
         bench._material(build)
         bench.time_render("osl")
-        t = min(bench.time_render("osl") for _ in range(max(1, bench.repeats)))
+        return min(bench.time_render("osl") for _ in range(max(1, bench.repeats)))
+
+    base = {full: timed(setups["constant_osl"][1])}
+    for shader, param, value, build in cases:
+        res = value if param == "resolution" else full
+        bench.res = res
+        try:
+            if res not in base:
+                base[res] = timed(setups["constant_osl"][1])
+            t = timed(build)
+        finally:
+            bench.res = full
         rows.append({"shader": shader, "param": param, "value": value,
-                     "ns_per_sample": max(t - base, 0.0) / samples * 1e9})
+                     "ns_per_sample": max(t - base[res], 0.0) / (res * res * bench.spp) * 1e9})
         _log(f"  growth {shader} {param}={value}: {rows[-1]['ns_per_sample']:.0f} ns/sample")
     return rows
 
@@ -402,6 +417,8 @@ def run(args: argparse.Namespace) -> int:
     bench.use_scene(PLANE, None, "plane")
     _log("growth")
     record["growth"] = _growth(bench)
+    record["growth"].append({"shader": "network", "param": "resolution", "value": res,  # from the plane table
+                             "ns_per_sample": record["plane"]["network"]["ns_per_sample_min"]})
     if not args.skip_displacement:
         _log("bump + b2r vs displacement")
         record["displacement"] = _displacement(bench, 256 if args.quick else 512, 4 if args.quick else 16)

@@ -24,7 +24,7 @@ def test_bench_quick_writes_valid_json(tmp_path):
         assert v is None or (isinstance(v, float) and math.isfinite(v) and v >= 0), f"ratios.{k} = {v}"
     for name, r in rec["plane"].items():
         assert r["min_s"] > 0 and r["median_s"] >= r["min_s"] and r["ns_per_sample_median"] >= 0, name
-    assert rec["machine"]["blender"] and rec["settings"]["res"] == 256
+    assert rec["machine"]["blender"] and rec["machine"]["osl"].startswith("1.") and rec["settings"]["res"] == 256
     assert {"bump", "displacement", "image_rmse"} <= rec["displacement"].keys()
     assert rec["harness"]["warm_bakes_per_s"] > 0
     assert png.stat().st_size > 1000

@@ -357,6 +357,16 @@ def _growth(bench: Bench) -> list[dict[str, Any]]:
     return rows
 
 
+def _osl_version() -> str:
+    """The OSL version Cycles was built with (e.g. "1.14.7"), or "" where the build does not say."""
+    try:
+        import _cycles
+
+        return ".".join(p.strip() for p in str(_cycles.osl_version_string).split(","))
+    except (ImportError, AttributeError):
+        return ""
+
+
 def bar_chart(record: dict[str, Any], path: str) -> None:
     """Horizontal bars of ns/sample (median) per setup, plane scene."""
     from PIL import Image, ImageDraw, ImageFont
@@ -406,7 +416,7 @@ def run(args: argparse.Namespace) -> int:
         "settings": {"res": res, "spp": spp, "repeats": repeats, "threads": bench.session.scene.render.threads},
         "machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
                     "cpus": os.cpu_count(), "python": platform.python_version(),
-                    "blender": bpy.app.version_string},
+                    "blender": bpy.app.version_string, "osl": _osl_version()},
     }
     _log(f"plane {res}^2 x {spp} spp, {repeats} repeats")
     bench.use_scene(PLANE, None, "plane")

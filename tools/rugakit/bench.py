@@ -319,8 +319,7 @@ def _harness_cost(quick: bool) -> dict[str, float]:
 
 def _growth(bench: Bench) -> list[dict[str, Any]]:
     """Cost of ruga_wrinkles with impulses, of ruga_microstructure with its cell and distortion octaves, and of
-    the full network with resolution (same spp: the per-sample cost falls as neighbouring samples grow
-    coherent and the footprint filters fade fewer octaves)."""
+    the full network with resolution (same spp, each resolution against its own constant baseline)."""
     rows = []
     setups = bench.setups()
     W = bench.iface["ruga_wrinkles"].path

@@ -19,7 +19,7 @@
 // Offset of octave k for a seed: a point in [-1000, 1000)^3 (far from the lattice of the other octaves).
 vector ruga_fbm_offset(int seed, int k)
 {
-    return 2000.0 * (ruga_hash_to_unit3(ruga_hash(ruga_hash(seed ^ 0x5eed) + k * 1013904223)) - vector(0.5));
+    return 2000.0 * (ruga_hash_to_unit3(ruga_hash(ruga_hash(seed ^ 0x5eed) + k * RUGA_HASH_STREAM)) - vector(0.5));
 }
 
 // 3D vector fBm at p (noise units). var: isotropic footprint variance in the same units (0: unfiltered).

@@ -83,10 +83,9 @@ int ruga_gabor_count(float m, int state)
 // Hash of impulse s of a cell: its position from the hash's three 10-bit fields (ruga_hash_to_unit3), its weight
 // from a hash of that, drawn only for impulses whose kernel reaches the point (most do not: a hash per
 // number would dominate the cost).
-#define RUGA_GABOR_STREAM 1013904223
 int ruga_gabor_impulse(int state, int s)
 {
-    return ruga_hash(state + (s + 1) * RUGA_GABOR_STREAM);
+    return ruga_hash(state + (s + 1) * RUGA_HASH_STREAM);
 }
 
 // 3D noise at p (domain units) with frequency direction d (unit); returns the normalised value and its

@@ -46,10 +46,13 @@ vector ruga_hash_to_unit3(int h)
          + vector(0.5 / 1024.0);
 }
 
+// Offset between successive members of a hash stream: Numerical Recipes' LCG increment.
+#define RUGA_HASH_STREAM 1013904223
+
 // A stream of random numbers for one cell: state starts at hash(cell, seed), each call advances it.
 float ruga_rand(output int state)
 {
-    state = ruga_hash(state + 1013904223);  // Numerical Recipes' LCG increment as a stream offset
+    state = ruga_hash(state + RUGA_HASH_STREAM);
     return ruga_hash_to_unit(state);
 }
 

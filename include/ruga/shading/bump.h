@@ -32,6 +32,21 @@ void ruga_st_derivatives(float hx, float hy, vector dst_dx, vector dst_dy, outpu
     ht = b[0];
 }
 
+// Parameter-space derivatives (hs, ht) of the layer below a shader: its st gradient when that is connected
+// (pass isconnected(gradient): OSL folds it, so the unused branch and its derivatives vanish), else the
+// screen derivatives of its height mapped to st. The first avoids differentiating the layer below, which
+// would make OSL run all of it with dual arithmetic.
+void ruga_layer_st_gradient(float height, vector gradient, int connected, vector dst_dx, vector dst_dy,
+                            output float hs, output float ht)
+{
+    if (connected) {
+        hs = gradient[0];
+        ht = gradient[1];
+    } else {
+        ruga_st_derivatives(Dx(height), Dy(height), dst_dx, dst_dy, hs, ht);
+    }
+}
+
 // The bumped normal: Nn - grad, renormalised, for a height displaced along the unit normal Nn.
 normal ruga_bump_normal(normal Nn, vector grad)
 {

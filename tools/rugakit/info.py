@@ -10,8 +10,11 @@ shading time) is reported as zeros, the value oslquery stores for it.
 
 ``--json`` prints a list with one record per parameter::
 
-    {"name": "rho", "type": "float", "default": 0.002, "output": false,
+    {"name": "rho", "type": "float", "default": 0.002, "default_known": true, "output": false,
      "metadata": {"label": "Amplitude", "min": 0.0, ...}}
+
+``default_known`` is false where the default is an expression the shader evaluates (``bump_normal = N``): the
+.oso marks such parameters ``%initexpr`` and oslinfo prints "Unknown default value"; ``default`` then holds zeros.
 
 followed by nothing else, so scripts and tests can ``json.loads`` it. The shader's own metadata (``help``)
 is printed in the text form and available from :func:`query` as ``shader_metadata``.
@@ -49,6 +52,17 @@ def _typename(p: Any) -> str:
     return t
 
 
+def _initexpr_parameters(path: str) -> set[str]:
+    """Names of the parameters whose default is computed by init ops (the .oso's ``%initexpr`` hint on their
+    ``param``/``oparam`` line; bpy's oslquery binding does not expose OSLQuery's ``validdefault``)."""
+    names = set()
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for line in fh:
+            if line.startswith(("param\t", "oparam\t")) and "%initexpr" in line:
+                names.add(line.split("\t")[2])
+    return names
+
+
 def query(shader: str, prefer_oslinfo: bool = False) -> dict[str, Any]:
     """Return ``{"name", "type", "shader_metadata", "parameters": [...]}`` for a shader name or .oso path,
     from bpy's oslquery, or with ``prefer_oslinfo`` from a real oslinfo when there is one (the library's
@@ -74,12 +88,14 @@ def query(shader: str, prefer_oslinfo: bool = False) -> dict[str, Any]:
         detail = (q.geterror() or "").strip() or " ".join(l.replace("ERROR: ", "") for l in printed if "Failed" in l)
         raise RugaError(f"{path}: not a valid compiled OSL shader ({detail or 'unreadable'})")
     params = []
+    computed = _initexpr_parameters(path)
     for p in q.parameters:
         params.append(
             {
                 "name": p.name,
                 "type": _typename(p),
                 "default": _value(p.value),
+                "default_known": p.name not in computed,
                 "output": bool(p.isoutput),
                 "metadata": {m.name: _value(m.value) for m in p.metadata},
             }
@@ -134,7 +150,8 @@ def query_oslinfo(path: str, oslinfo: str) -> dict[str, Any]:
             t = pm.group(2)
             output = t.startswith("output ")
             t = t[len("output "):] if output else t
-            current = {"name": pm.group(1), "type": t, "default": None, "output": output, "metadata": {}}
+            current = {"name": pm.group(1), "type": t, "default": None, "default_known": True, "output": output,
+                       "metadata": {}}
             info["parameters"].append(current)
             continue
         mm = _OSLINFO_META_RE.match(line)
@@ -154,6 +171,7 @@ def query_oslinfo(path: str, oslinfo: str) -> dict[str, Any]:
             n = _AGGREGATES.get(base, 1)
             zero: Any = 0 if base == "int" else ("" if base == "string" else 0.0)
             current["default"] = [0.0] * n if n > 1 else zero
+            current["default_known"] = False
         elif stripped:
             raise RugaError(f"oslinfo {path}: unexpected line {line!r}")
     return info
@@ -167,7 +185,10 @@ def format_text(info: dict[str, Any]) -> str:
     for p in info["parameters"]:
         kind = "output " if p["output"] else ""
         lines.append(f'    "{p["name"]}" "{kind}{p["type"]}"')
-        lines.append(f"\t\tDefault value: {json.dumps(p['default'])}")
+        if p.get("default_known", True):
+            lines.append(f"\t\tDefault value: {json.dumps(p['default'])}")
+        else:
+            lines.append("\t\tUnknown default value")
         for k, v in p["metadata"].items():
             lines.append(f"\t\tmetadata: {k} = {json.dumps(v)}")
     return "\n".join(lines)

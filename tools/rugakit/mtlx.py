@@ -10,12 +10,15 @@ Writes a MaterialX data library (default ``build/materialx/``)::
     ruga/genosl/ruga_genosl_impl.mtlx   <implementation target="genosl" file=... function=...> per nodedef
     ruga/genosl/mx_<shader>.osl         the OSL function each implementation calls
 
-MaterialX genosl implementations are OSL *functions* (inputs, then outputs as ``output`` arguments). Each is
-generated from the shader's source: the text before ``shader NAME`` (includes, helpers) is kept, the shader
-body becomes ``mx_<shader>_impl(...)`` with the shader's own parameter names and types, and ``mx_<shader>``
-converts from MaterialX's types (vector3, vector2, color3) and initialises each output to its OSL default
-expression. Parameter names, types, order and metadata come from the .oso; the source supplies only the
-body and default expressions, and must declare the same parameters in the same order (checked).
+MaterialX genosl implementations are OSL *functions* (inputs, then outputs as ``output`` arguments), thin
+wrappers over shared functions as MaterialX's own are (``mx_fractal3d_float.osl`` over ``mx_funcs.h``). Each
+shader's body is a function in a header, ``<name>_shade()`` in ``include/ruga/shaders/<name without ruga_>.h``,
+taking the shader's inputs in declaration order, one int per ``CONNECTION_FLAGS`` input it has, then the
+outputs; ``shaders/<name>.osl`` is the same kind of wrapper. So everything here comes from the compiled
+interface (oslquery: names, types, order, defaults, metadata) and the header's path: no OSL is parsed.
+``mx_<shader>`` includes the header, converts from MaterialX's types (vector3, vector2, color3), initialises
+each output to its .oso default (the body writes every output) and calls the body. The genosl file needs
+``include/`` on the OSL include path, as the shaders do.
 
 Binding, by MaterialX's standard mechanisms (MaterialX Specification, "Geometric Properties"): ``st`` is a
 vector2 with ``defaultgeomprop="UV0"`` (a predefined geomprop: texcoord index 0). The rest pose is no standard
@@ -49,7 +52,7 @@ import tempfile
 from typing import Any
 
 from .errors import RugaError
-from .paths import INCLUDE_DIR, REPO_ROOT, SHADER_SOURCE_DIR, build_dir
+from .paths import INCLUDE_DIR, REPO_ROOT, build_dir
 
 LIBRARY = "ruga"
 #: OSL type -> MaterialX type
@@ -62,6 +65,11 @@ GENOSL_TYPES = {"float": "float", "integer": "int", "string": "string", "color3"
 GEOM_BINDINGS = {"Pref": ("vector3", None), "__Pref": ("vector3", None), "st": ("vector2", "UV0")}
 #: the primvar the --check document binds to Pref through a geompropvalue node
 REST_PRIMVAR = "Pref"
+#: inputs the body function is told are connected (a trailing int argument after the inputs): the .osl passes
+#: isconnected(); genosl, which has none (a connected input is a local there), passes this expression of it: an
+#: unconnected base_gradient is the zero default, and a connected zero gradient means a flat layer below, where
+#: differentiating base_height gives the same zero
+CONNECTION_FLAGS = {"base_gradient": "dot({v}, {v}) > 0.0"}
 #: output -> input it passes through when the node has no effect (MaterialX nodedef output defaultinput)
 PASS_THROUGH = {"height": "base_height", "height_gradient": "base_gradient", "roughness": "base_roughness"}
 
@@ -92,125 +100,6 @@ def network_order(infos: list[dict[str, Any]], layer_links: dict[str, str]) -> l
     return sorted(infos, key=lambda i: (takes(i), i["name"]))
 
 
-# --------------------------------------------------------------------------------- OSL source surgery
-def _skip(text: str, i: int) -> int:
-    """If a comment or string starts at i, return the index after it; else i."""
-    if text.startswith("//", i):
-        j = text.find("\n", i)
-        return len(text) if j < 0 else j
-    if text.startswith("/*", i):
-        j = text.find("*/", i + 2)
-        return len(text) if j < 0 else j + 2
-    if text[i] == '"':
-        j = i + 1
-        while j < len(text) and text[j] != '"':
-            j += 2 if text[j] == "\\" else 1
-        return j + 1
-    return i
-
-
-def _match(text: str, i: int) -> int:
-    """Index of the bracket closing the one at text[i] (comments and strings skipped)."""
-    pairs = {"(": ")", "[": "]", "{": "}"}
-    stack = [pairs[text[i]]]
-    j = i + 1
-    while j < len(text):
-        k = _skip(text, j)
-        if k != j:
-            j = k
-            continue
-        c = text[j]
-        if c in pairs:
-            stack.append(pairs[c])
-        elif c in ")]}":
-            if c != stack.pop():
-                raise RugaError(f"unbalanced '{c}' at offset {j}")
-            if not stack:
-                return j
-        j += 1
-    raise RugaError("unterminated bracket")
-
-
-def _split_top(text: str) -> list[str]:
-    """Split at commas outside brackets, comments and strings."""
-    parts, depth, start, j = [], 0, 0, 0
-    while j < len(text):
-        k = _skip(text, j)
-        if k != j:
-            j = k
-            continue
-        c = text[j]
-        if c in "([{":
-            depth += 1
-        elif c in ")]}":
-            depth -= 1
-        elif c == "," and depth == 0:
-            parts.append(text[start:j])
-            start = j + 1
-        j += 1
-    parts.append(text[start:])
-    return [p for p in parts if p.strip()]
-
-
-def _strip_comments_and_meta(decl: str) -> str:
-    out, j = [], 0
-    while j < len(decl):
-        if decl.startswith("[[", j):
-            j = _match(decl, j) + 1
-            continue
-        k = _skip(decl, j)
-        if k != j and decl[j] != '"':
-            out.append(" ")
-            j = k
-            continue
-        out.append(decl[j:k if k != j else j + 1])
-        j = k if k != j else j + 1
-    return "".join(out).strip()
-
-
-def split_shader_source(text: str, name: str) -> dict[str, Any]:
-    """``{prefix, params: [{name, type, output, default}], body}`` of ``shader NAME`` in an OSL source."""
-    j = 0
-    while True:
-        k = _skip(text, j) if j < len(text) else j
-        if k != j:
-            j = k
-            continue
-        if j >= len(text):
-            raise RugaError(f"no 'shader {name}' declaration found")
-        m = re.compile(r"\bshader\s+" + re.escape(name) + r"\b").match(text, j)
-        if m and (j == 0 or not (text[j - 1].isalnum() or text[j - 1] == "_")):
-            break
-        j += 1
-    prefix, i = text[:j], m.end()
-    while text[i].isspace():
-        i += 1
-    if text.startswith("[[", i):
-        i = _match(text, i) + 1
-        while text[i].isspace():
-            i += 1
-    if text[i] != "(":
-        raise RugaError(f"shader {name}: expected '(' after the shader name")
-    close = _match(text, i)
-    plist = text[i + 1:close]
-    b = close + 1
-    while text[b].isspace():
-        b += 1
-    if text[b] != "{":
-        raise RugaError(f"shader {name}: expected the body after the parameter list")
-    body = text[b:_match(text, b) + 1]
-    params = []
-    for decl in _split_top(plist):
-        d = _strip_comments_and_meta(decl)
-        pm = re.match(r"^(output\s+)?([A-Za-z_]\w*)\s+([A-Za-z_]\w*)\s*=\s*(.+)$", d, re.S)
-        if not pm:
-            raise RugaError(f"shader {name}: cannot read the parameter declaration {d!r} (arrays, structs and "
-                            "closures are not supported in MaterialX nodes)")
-        params.append({"output": bool(pm.group(1)), "type": pm.group(2), "name": pm.group(3),
-                       "default": " ".join(pm.group(4).split())})
-    return {"prefix": prefix, "params": params, "body": body}
-
-
 def _mx_port(p: dict[str, Any]) -> str:
     md = p["metadata"]
     if not p["output"] and p["name"] in GEOM_BINDINGS and md.get("lockgeom", 1) == 0:
@@ -221,41 +110,57 @@ def _mx_port(p: dict[str, Any]) -> str:
     return t
 
 
-def function_source(info: dict[str, Any], source_text: str, source_name: str) -> str:
-    """The genosl function file for one shader (see the module doc)."""
+def body_header(name: str) -> str:
+    """The include path of a shader's body (``ruga_wrinkles`` -> ``ruga/shaders/wrinkles.h``), checked."""
+    rel = f"ruga/shaders/{name[len('ruga_'):] if name.startswith('ruga_') else name}.h"
+    if not os.path.isfile(os.path.join(INCLUDE_DIR, rel)):
+        raise RugaError(f"{name}: its body {os.path.join('include', rel)} (function {name}_shade) does not exist")
+    return rel
+
+
+def _osl_literal(t: str, v: Any) -> str:
+    """An OSL constant of type t for a default value as oslquery reports it."""
+    if t == "string":
+        return json.dumps(str(v if v is not None else ""))
+    if t == "int":
+        return str(int(v or 0))
+    if t == "float":
+        return f"{float(v or 0.0):.9g}"
+    vals = list(v) if isinstance(v, (list, tuple)) else [v or 0.0] * 3
+    return f"{t}(" + ", ".join(f"{float(x):.9g}" for x in vals) + ")"
+
+
+def function_source(info: dict[str, Any]) -> str:
+    """The genosl function file for one shader (see the module doc): a wrapper over its body function."""
     name = info["name"]
-    parts = split_shader_source(source_text, name)
-    iface = [(p["name"], p["output"]) for p in info["parameters"]]
-    src = [(p["name"], p["output"]) for p in parts["params"]]
-    if iface != src:
-        raise RugaError(f"{source_name}: its parameters {src} differ from the compiled {name}.oso {iface}; rebuild")
-    impl_args, wrap_args, locals_, copies, call = [], [], [], [], []
-    for p, s in zip(info["parameters"], parts["params"]):
+    header = body_header(name)
+    params = info["parameters"]
+    names = {p["name"] for p in params if not p["output"]}
+    args, locals_, copies = [], [], []
+    for p in params:
         n, t, mt = p["name"], p["type"], _mx_port(p)
         gt = GENOSL_TYPES[mt]
-        impl_args.append(f"output {t} {n}")
-        call.append(n)
         if p["output"]:
-            wrap_args.append(f"output {gt} {n}_out")
-            locals_.append(f"    {t} {n} = {s['default']};")
+            args.append(f"output {gt} {n}_out")
+            locals_.append(f"    {t} {n} = {_osl_literal(t, p['default'])};")
             copies.append(f"    {n}_out = {gt}({n});" if gt != t else f"    {n}_out = {n};")
         else:
-            wrap_args.append(f"{gt} {n}_in")
+            args.append(f"{gt} {n}_in")
             if mt == "vector2":
                 locals_.append(f"    {t} {n} = {t}({n}_in.x, {n}_in.y, 0);")
             elif gt != t:
                 locals_.append(f"    {t} {n} = {t}({n}_in);")
             else:
                 locals_.append(f"    {t} {n} = {n}_in;")
-    sig = lambda fn, args: f"void {fn}(" + ",\n        ".join(args) + ")"  # noqa: E731
-    return (f"// Generated by tools/ruga mtlx from {source_name} and {name}.oso: do not edit.\n"
-            f"// MaterialX genosl implementation of ND_{name}: the shader body as a function.\n"
-            f"{parts['prefix'].rstrip()}\n\n"
-            f"// The body of shader {name}, its parameters as arguments.\n"
-            f"{sig(f'mx_{name}_impl', impl_args)}\n{parts['body']}\n\n"
+    call = [p["name"] for p in params if not p["output"]]
+    call += [CONNECTION_FLAGS[n].format(v=n) for n in CONNECTION_FLAGS if n in names]
+    call += [p["name"] for p in params if p["output"]]
+    return (f"// Generated by tools/ruga mtlx from {name}.oso: do not edit.\n"
+            f"// MaterialX genosl implementation of ND_{name}: a wrapper over {name}_shade() ({header}).\n"
+            f"#include \"{header}\"\n\n"
             f"// Called by MaterialX: inputs in nodedef order, then the outputs.\n"
-            f"{sig(f'mx_{name}', wrap_args)}\n{{\n" + "\n".join(locals_) + "\n"
-            f"    mx_{name}_impl({', '.join(call)});\n" + "\n".join(copies) + "\n}\n")
+            f"void mx_{name}(" + ",\n        ".join(args) + ")\n{\n" + "\n".join(locals_) + "\n"
+            f"    {name}_shade(" + ", ".join(call) + ");\n" + "\n".join(copies) + "\n}\n")
 
 
 # ------------------------------------------------------------------------------------------- MaterialX
@@ -292,12 +197,6 @@ def _value_string(mt: str, v: Any) -> str | None:
     if mt == "integer":
         return str(int(v))
     return str(v)
-
-
-def _is_constant(expr: str) -> bool:
-    """Whether an OSL default expression is a literal (a number, a string, or a type constructor of numbers)."""
-    return bool(re.fullmatch(r'\s*(?:"[^"]*"|[-+0-9.eE]+|(?:color|point|vector|normal)\(\s*[-+0-9.eE]+'
-                             r'(?:\s*,\s*[-+0-9.eE]+){0,2}\s*\))\s*', expr))
 
 
 def _set_ui(port: Any, p: dict[str, Any], mt: str) -> None:
@@ -342,12 +241,7 @@ def build_library(data: dict[str, Any], out_dir: str) -> list[str]:
     files: dict[str, str] = {}
     for info in data["shaders"]:
         name = info["name"]
-        src = os.path.join(SHADER_SOURCE_DIR, f"{name}.osl")
-        if not os.path.isfile(src):
-            raise RugaError(f"{src}: the source of {name} is needed for its genosl function")
-        with open(src, encoding="utf-8") as fh:
-            text = fh.read()
-        files[os.path.join(gen, f"mx_{name}.osl")] = function_source(info, text, f"shaders/{name}.osl")
+        files[os.path.join(gen, f"mx_{name}.osl")] = function_source(info)
         nd = defs.addNodeDef(f"ND_{name}", "", name)
         for o in list(nd.getOutputs()):
             nd.removeOutput(o.getName())
@@ -357,7 +251,6 @@ def build_library(data: dict[str, Any], out_dir: str) -> list[str]:
         help_ = info["shader_metadata"].get("help")
         if help_:
             nd.setDocString(str(help_))
-        src_defaults = {q["name"]: q["default"] for q in split_shader_source(text, name)["params"]}
         inputs = {p["name"]: _mx_port(p) for p in info["parameters"] if not p["output"]}
         for p in info["parameters"]:
             mt = _mx_port(p)
@@ -366,7 +259,7 @@ def build_library(data: dict[str, Any], out_dir: str) -> list[str]:
                 through = PASS_THROUGH.get(p["name"])
                 if through is not None and inputs.get(through) == mt:
                     port.setAttribute("defaultinput", through)
-                if _is_constant(src_defaults.get(p["name"], "")) and _value_string(mt, p["default"]) is not None:
+                if p.get("default_known", True) and _value_string(mt, p["default"]) is not None:
                     port.setAttribute("default", _value_string(mt, p["default"]))
             else:
                 port = nd.addInput(p["name"], mt)

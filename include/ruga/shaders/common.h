@@ -1,0 +1,111 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright Contributors to the Ruga Project.
+//
+// What both shaders share: the parameter and output blocks they declare alike (in the style of appleseed's
+// MAYA_*_PARAMETERS blocks: one definition, expanded into each shader's parameter list, so the oslquery
+// interface, the MaterialX nodedefs, the USD materials and the add-on all see one text), the noise-space
+// enum and the binding step with its warnings. The shader bodies (ruga/shaders/wrinkles.h,
+// ruga/shaders/microstructure.h) are functions of their inputs and outputs; shaders/*.osl and the generated
+// MaterialX genosl functions (tools/rugakit/mtlx.py) are thin wrappers that declare the parameters and call
+// them. Macros cannot hold comments: the metadata help strings are the documentation.
+
+#ifndef RUGA_SHADERS_COMMON_H
+#define RUGA_SHADERS_COMMON_H
+
+#include "ruga/deform/binding.h"
+
+// Rest pose, UV map and their spaces (binding.h): the first four parameters of every Ruga shader.
+#define RUGA_GEOMETRY_PARAMETERS \
+    point Pref = point(0) \
+        [[ int lockgeom = 0, string label = "Rest Position", string page = "Geometry", \
+           string help = "Rest pose, bound or connected (RenderMan __Pref, USD pref, Blender rest_position, Arnold " \
+                         "user data). Unbound, the shader looks up Pref, __Pref, pref and rest_position itself " \
+                         "(output rest_binding says which); with none, no strain and a warning.", \
+           string widget = "number" ]], \
+    point st = point(0) \
+        [[ int lockgeom = 0, string label = "UV", string page = "Geometry", \
+           string help = "The UV map (components 0 and 1): bind the mesh's st / UV primvar. Unbound, see UV Source.", \
+           string widget = "number" ]], \
+    string pref_space = "object" \
+        [[ string label = "Rest Space", string page = "Geometry", \
+           string help = "Space the rest pose is given in. P and the rest pose are compared in object space, so " \
+                         "moving, rotating or scaling the object is no strain. object: as authored (USD primvars, " \
+                         "Blender attributes, Arnold user data); world/common: already transformed to world space.", \
+           string widget = "popup", string options = "object|world|common", int connectable = 0 ]], \
+    string uv_source = "auto" \
+        [[ string label = "UV Source", string page = "Geometry", \
+           string help = "Where the UV map comes from. st: the UV parameter; primvar: the st or uv primvar " \
+                         "(a point or two floats); uv: the renderer's u, v (Arnold's UV set); auto: the UV " \
+                         "parameter when it is bound, else the primvar, else u, v.", \
+           string widget = "popup", string options = "auto|st|primvar|uv", int connectable = 0 ]]
+
+// Where the procedural noise lives: the rest pose (3D) or the UV map (2D). PAGE: the parameters' page.
+#define RUGA_NOISE_SPACE_PARAMETERS(PAGE) \
+    string noise_space = "rest" \
+        [[ int connectable = 0, string label = "Noise Space", string page = PAGE, \
+           string help = "rest: solid 3D noise on Pref (seamless across UV charts). uv: 2D noise on st scaled by " \
+                         "UV Scale (follows the UV layout, seams at UV seams).", \
+           string widget = "popup", string options = "rest|uv" ]], \
+    float uv_scale = 0.1 \
+        [[ string label = "UV Scale", string page = PAGE, string units = "scene units", \
+           string help = "For noise_space uv: rest-pose length spanned by one UV unit.", \
+           float min = 1e-6, float max = 1e6, float slidermin = 0.01, float slidermax = 2, int slider = 1, string widget = "number" ]]
+
+// The specular outputs after roughness (bump-to-roughness, docs/b2r.md).
+#define RUGA_ANISOTROPY_OUTPUTS \
+    output float anisotropy = 0 \
+        [[ string label = "Anisotropy", float min = 0, float max = 1, \
+           string help = "1 - alpha_v/alpha_u in [0, 1) of the unresolved slopes (docs/b2r.md for each renderer's " \
+                         "convention)." ]], \
+    output vector aniso_direction = vector(1, 0, 0) \
+        [[ string label = "Anisotropy Direction", \
+           string help = "Unit tangent of the larger roughness alpha_u (Principled Tangent, PxrSurface " \
+                         "Anisotropy Direction)." ]], \
+    output normal specular_normal = N \
+        [[ string label = "Specular Normal", string help = "Normal for the specular lobe: the bumped normal." ]]
+
+// Which rest pose and UV map the binding found: the last two outputs of every Ruga shader.
+#define RUGA_BINDING_OUTPUTS \
+    output float rest_binding = 0 \
+        [[ string label = "Rest Binding", float min = 0, float max = 5, \
+           string help = "Which rest pose was found: 0 none (no strain, a warning), 1 the Rest Position parameter, " \
+                         "2 attribute Pref, 3 __Pref, 4 pref, 5 rest_position." ]], \
+    output float uv_binding = 0 \
+        [[ string label = "UV Binding", float min = 1, float max = 3, \
+           string help = "Which UV map was used: 1 the UV parameter, 2 the st / uv primvar, 3 the renderer's u, v." ]]
+
+// noise_space: 0 rest, 1 uv; an unknown name is an error naming the shader, and "rest" is used.
+int ruga_noise_space(string shader, string name)
+{
+    if (name == "uv")
+        return 1;
+    if (name != "rest")
+        error("%s: noise_space \"%s\" is not one of \"rest\", \"uv\" (using \"rest\")", shader, name);
+    return 0;
+}
+
+// The binding of RUGA_GEOMETRY_PARAMETERS (binding.h): parse the two enums (errors name the shader), bind,
+// and warn once (OSL drops repeats of an identical message) when the UV map falls back to u, v or no rest
+// pose is found; warn_rest = 0 skips the latter, and no_rest says what the shader does without one.
+ruga_binding ruga_shader_bind(string shader, point Pref, point st, string pref_space, string uv_source,
+                              int warn_rest, string no_rest)
+{
+    string space;
+    if (!ruga_parse_pref_space(pref_space, space))
+        error("%s: pref_space \"%s\" is not one of \"object\", \"world\", \"common\" (using \"object\")", shader,
+              pref_space);
+    int uv_mode;
+    if (!ruga_parse_uv_source(uv_source, uv_mode))
+        error("%s: uv_source \"%s\" is not one of \"auto\", \"st\", \"primvar\", \"uv\" (using \"auto\")", shader,
+              uv_source);
+    ruga_binding bind = ruga_bind(P, Pref, space, st, uv_mode);
+    if (uv_mode == RUGA_UV_AUTO && bind.uv_source == RUGA_UV_UV)
+        warning("%s: no UV map: the UV (st) parameter is not bound and no st or uv primvar was found; using the "
+                "renderer's u, v", shader);
+    if (warn_rest && bind.rest_source == RUGA_REST_NONE)
+        warning("%s: no rest pose: the Rest Position (Pref) parameter is not bound and no Pref, __Pref, pref or "
+                "rest_position attribute was found; %s", shader, no_rest);
+    return bind;
+}
+
+#endif  // RUGA_SHADERS_COMMON_H

@@ -1,0 +1,173 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright Contributors to the Ruga Project.
+//
+// The body of ruga_wrinkles: deformation analysis of a mesh against its rest pose, and the dynamic wrinkles it
+// drives. "Enhancing Mesh Deformation Realism for Synthesizing Wrinkles" (SIGGRAPH Asia 2024 Technical
+// Communication): Section 1 (deformation analysis, Eq. 1-5), Section 2 (dynamic wrinkles: solid anisotropic
+// Gabor noise on Pref, oriented by the compression direction, filtered by the pixel footprint), the fold
+// response and morphology of include/ruga/deform/response.h and include/ruga/noise/folds.h, and the
+// bump-to-roughness of the filtered-out folds (Hery, Kass & Ling 2014).
+//
+// ruga_wrinkles_shade() takes the shader's inputs in declaration order, then base_gradient_connected (the
+// wrapper's isconnected(base_gradient): a function cannot ask whether its argument is connected), then the
+// outputs in declaration order, and writes every output. shaders/ruga_wrinkles.osl declares the parameters
+// and calls it; tools/rugakit/mtlx.py generates the MaterialX genosl wrapper from the compiled interface.
+
+#ifndef RUGA_SHADERS_WRINKLES_H
+#define RUGA_SHADERS_WRINKLES_H
+
+#include "ruga/deform/response.h"
+#include "ruga/deform/strain.h"
+#include "ruga/filter/footprint.h"
+#include "ruga/noise/folds.h"
+#include "ruga/noise/gabor.h"
+#include "ruga/shading/b2r.h"
+#include "ruga/shading/bump.h"
+#include "ruga/shaders/common.h"
+
+void ruga_wrinkles_shade(
+    point Pref, point st, string pref_space, string uv_source, string strain_model, string strain_measure,
+    float rho, float omega, string response_model, float film_thickness, float stiffness_ratio, float region,
+    float region_film_thickness, float region_stiffness_ratio, float crest_length, float crease,
+    float compression_threshold, float full_compression, float response_gamma, float stretch_smoothing,
+    float bandwidth, int impulses, int seed, string noise_space, float uv_scale, float filter_width,
+    float micro_movement, float micro_speed, float frame_time, float base_roughness, float base_height,
+    vector base_gradient, int base_gradient_connected,
+    output float height, output vector height_gradient, output vector displacement, output normal bump_normal,
+    output float wrinkle_amount, output float roughness, output float anisotropy, output vector aniso_direction,
+    output normal specular_normal, output vector slope_covariance, output color tension, output float stretch,
+    output float compression, output vector stretch_dir, output vector compression_dir, output float area_ratio,
+    output float rest_binding, output float uv_binding)
+{
+    int model, measure;
+    if (!ruga_parse_strain_model(strain_model, model))
+        error("ruga_wrinkles: strain_model \"%s\" is not one of \"intrinsic\", \"paper\" (using \"intrinsic\")", strain_model);
+    if (!ruga_parse_strain_measure(strain_measure, measure))
+        error("ruga_wrinkles: strain_measure \"%s\" is not one of \"cauchy_green\", \"euler_almansi\" (using \"cauchy_green\")", strain_measure);
+    int response;
+    if (!ruga_parse_response_model(response_model, response))
+        error("ruga_wrinkles: response_model \"%s\" is not one of \"artist\", \"physical\" (using \"artist\")", response_model);
+    int uv_space = ruga_noise_space("ruga_wrinkles", noise_space);
+
+    // Binding: the rest pose and the UV map as the host delivers them, P and rest in object space (binding.h)
+    ruga_binding bind = ruga_shader_bind("ruga_wrinkles", Pref, st, pref_space, uv_source, 1, "no strain, no wrinkles");
+    rest_binding = bind.rest_source;
+    uv_binding = bind.uv_source;
+    point uvp = bind.uv;
+
+    // Section 1: deformation analysis (Eq. 1-5), in analysis space
+    ruga_deformation d = ruga_deformation_analysis(bind.p_def, bind.p_rest, uvp, model, measure);
+    stretch = d.stretch;
+    compression = d.compression;
+    tension = color(stretch, compression, 0);
+    stretch_dir = d.stretch_dir;
+    compression_dir = d.compression_dir;
+    area_ratio = d.area_ratio;
+
+    // Section 2: dynamic wrinkles. Amplitude and frequency from the strain response (artist curve, or the
+    // film-on-foundation mechanics: response.h), fold fields (folds.h) faded by the footprint filter; a region
+    // mask blends two physical materials.
+    point q = uv_space ? point(uvp[0] * uv_scale, uvp[1] * uv_scale, 0) : bind.p_rest;
+    vector dir = uv_space ? d.compression_st : d.compression_dir;
+    if (uv_space) {
+        float l = ruga_hypot(dir[0], dir[1]);
+        dir = l > 0.0 ? dir / l : vector(1, 0, 0);
+    }
+    float wr = (response == RUGA_RESPONSE_PHYSICAL && isfinite(region)) ? clamp(region, 0.0, 1.0) : 0.0;
+    float h = 0.0;
+    vector grad_q = vector(0);  // gradient of the wrinkle height in the noise domain
+    float fk[2], ak[2], var_k[2], hk2[2] = { 0, 0 };
+    wrinkle_amount = 0.0;
+    for (int k = 0; k < 2; k++) {
+        float wk = k == 0 ? 1.0 - wr : wr;
+        fk[k] = 1.0; ak[k] = 1.0; var_k[k] = 0.0;
+        if (wk <= 0.0)
+            continue;
+        float f, amp, resp, s;
+        if (response == RUGA_RESPONSE_PHYSICAL) {
+            float eps_cr;
+            ruga_physical_response(k == 0 ? film_thickness : region_film_thickness,
+                                   k == 0 ? stiffness_ratio : region_stiffness_ratio, d.compression, d.stretch,
+                                   full_compression, stretch_smoothing, f, amp, resp, eps_cr);
+            s = ruga_fold_sharpness(d.compression, eps_cr / (1.0 - eps_cr), full_compression, crease);
+        } else {
+            f = clamp(omega, 1e-3, 1e5);
+            resp = ruga_wrinkle_response(d.compression, d.stretch, compression_threshold, full_compression,
+                                         response_gamma, stretch_smoothing);
+            amp = clamp(rho, 0.0, 1.0) * resp;
+            s = ruga_fold_sharpness(d.compression, compression_threshold, full_compression, crease);
+        }
+        float gain;
+        vector gq;
+        ruga_gabor_params g;
+        float hk = ruga_fold_field(amp, f, s, bandwidth, float(impulses), seed, crest_length, uv_space ? 2 : 3, q,
+                                   dir, Dx(q), Dy(q), filter_width, micro_movement, frame_time * micro_speed, gq,
+                                   gain, g);
+        h += wk * hk;
+        hk2[k] = hk;
+        grad_q += wk * gq;
+        wrinkle_amount += wk * (amp > 0.0 ? min(resp, 1.0) : 0.0) * gain;  // 0 with rho = 0, as before
+        fk[k] = f;
+        ak[k] = g.a;
+        var_k[k] = wk * wk * amp * amp * max(1.0 - gain * gain, 0.0);  // what the filter removed
+    }
+    height = base_height + h;
+
+    // The deformed Jacobian in common space (the analysis ran in object space): bump, displacement, b2r.
+    vector dP_ds, dP_dt;
+    ruga_jacobian(P, uvp, dP_ds, dP_dt);
+
+    // The normal the height displaces along: the deformed normal (n_q), oriented like N.
+    normal Nn = normalize(N);
+    vector nd = ruga_jacobian_normal(dP_ds, dP_dt);
+    if (dot(nd, nd) > 0.0)
+        Nn = normal(dot(nd, Nn) < 0.0 ? -nd : nd);
+    displacement = height * Nn;
+
+    // Bumped normal from the analytic gradient: parameter-space derivatives of the wrinkle height through
+    // the rest Jacobian (or st directly), plus base_height's own (its base_gradient when connected, else
+    // Dx/Dy of base_height), onto the deformed surface.
+    float hs = uv_space ? grad_q[0] * uv_scale : dot(grad_q, d.dPref_ds);
+    float ht = uv_space ? grad_q[1] * uv_scale : dot(grad_q, d.dPref_dt);
+    float bs, bt;
+    ruga_layer_st_gradient(base_height, base_gradient, base_gradient_connected, Dx(uvp), Dy(uvp), bs, bt);
+    if (wr > 0.0 && wr < 1.0) {  // the mask's own slope: d/d(s,t) of (1 - w) h0 + w h1 adds (h1 - h0) dw
+        float ws, wt;
+        ruga_st_derivatives(Dx(wr), Dy(wr), Dx(uvp), Dy(uvp), ws, wt);
+        bs += (hk2[1] - hk2[0]) * ws;
+        bt += (hk2[1] - hk2[0]) * wt;
+    }
+    height_gradient = vector(hs + bs, ht + bt, 0);
+    if (!isfinite(height_gradient[0] + height_gradient[1]))
+        height_gradient = vector(0);
+    vector grad = ruga_surface_gradient(dP_ds, dP_dt, hs + bs, ht + bt);
+    bump_normal = ruga_bump_normal(normalize(N), grad);
+    specular_normal = bump_normal;
+
+    // Bump-to-roughness: what the filter removed (variance amp^2 (1 - gain^2) of a unit-variance noise) becomes
+    // slope variance in the deformed tangent frame, from the Gabor spectrum (centre f along dir, spread g.a).
+    vector T, B;
+    ruga_tangent_frame(bump_normal, dP_ds, T, B);
+    ruga_sym2 C = ruga_sym2_make(0, 0, 0);
+    if (var_k[0] + var_k[1] > 0.0) {
+        vector pT, pB;  // the deformed tangent frame pulled back to the noise domain
+        if (uv_space) {
+            pT = ruga_pullback_st(dP_ds, dP_dt, T) * uv_scale;
+            pB = ruga_pullback_st(dP_ds, dP_dt, B) * uv_scale;
+        } else {
+            pT = ruga_pullback(d.dPref_ds, d.dPref_dt, dP_ds, dP_dt, T);
+            pB = ruga_pullback(d.dPref_ds, d.dPref_dt, dP_ds, dP_dt, B);
+        }
+        for (int k = 0; k < 2; k++) {
+            if (var_k[k] > 0.0) {
+                ruga_sym2 Ck = ruga_pattern_slope_cov(var_k[k], fk[k], ak[k], dir, pT, pB);
+                C = ruga_sym2_make(C.a + Ck.a, C.b + Ck.b, C.c + Ck.c);
+            }
+        }
+    }
+    slope_covariance = vector(C.a, C.b, C.c);
+    float au, av;
+    ruga_b2r(base_roughness, C, T, B, roughness, anisotropy, au, av, aniso_direction);
+}
+
+#endif  // RUGA_SHADERS_WRINKLES_H

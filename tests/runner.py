@@ -6,7 +6,7 @@
 Each test directory holds a ``test.toml``::
 
     description = "what is being proved"
-    shader = "test.osl"            # compiled here with -Werror -I include/, or a built shader name
+    shader = "test.osl"            # compiled here with -Werror -I include/ -I tests/shaders/include/, or a built shader name
     [[bake]]                        # one `tools/ruga bake` run per entry, exactly as a user would type it
     name = "mode0"                  # images are addressed as "<name>.<output>"
     scene = "plane_rest"            # scenes/<scene>.usda, or a path relative to the test directory
@@ -71,6 +71,9 @@ sys.path.insert(0, os.path.join(REPO, "tools"))
 
 from rugakit.bpyenv import ensure_bpy_site  # noqa: E402
 from rugakit.paths import INCLUDE_DIR, build_dir  # noqa: E402
+
+#: test-only OSL helpers (ruga_test/helpers.h), on the include path of every test shader after include/
+TEST_INCLUDE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "shaders", "include")
 
 ensure_bpy_site()
 import numpy as np  # noqa: E402
@@ -184,9 +187,9 @@ def compile_test_shader(test_dir: str, out_dir: str, source: str, backend: str =
     os.makedirs(sub, exist_ok=True)
     oso = os.path.join(sub, (as_name or os.path.splitext(os.path.basename(source))[0]) + ".oso")
     if backend == "testshade":
-        cmd = [_tool("oslc"), "-Werror", f"-I{INCLUDE_DIR}", "-o", oso, src]  # (upstream oslc: -I glued)
+        cmd = [_tool("oslc"), "-Werror", f"-I{INCLUDE_DIR}", f"-I{TEST_INCLUDE_DIR}", "-o", oso, src]  # (-I glued)
     else:
-        cmd = [RUGA, "oslc", "--embedded", "-Werror", "-I", INCLUDE_DIR, "-o", oso, src]
+        cmd = [RUGA, "oslc", "--embedded", "-Werror", "-I", INCLUDE_DIR, "-I", TEST_INCLUDE_DIR, "-o", oso, src]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise AssertionError(f"compiling {src} failed:\n{proc.stdout}{proc.stderr}")

@@ -436,8 +436,8 @@ def _run_face_script(script_text: str, addon_zip: str, tmp_path) -> dict:
 
 def test_ict_face_one_click(addon_zip, tmp_path):
     """The one-click skin material on a real scanned head (ICT-FaceKit, MIT): the raised brows fold the forehead
-    into horizontal lines that the neutral face does not have. Needs tests/data/ict_face/ (copied there from
-    /work/shared/assets/ict_face by the lead)."""
+    into horizontal lines that the neutral face does not have. Uses tests/data/ict_face/ (provenance and licence
+    in its README)."""
     r = _run_face_script(FACE_SCRIPT, addon_zip, tmp_path)
     assert r["rest_attr"] == ["Pref"]
     assert r["neutral"]["coverage"] > 0.9 and r["surprise"]["coverage"] > 0.9, r

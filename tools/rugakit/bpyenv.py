@@ -4,7 +4,7 @@
 
 The wheel carries its own Python packages in ``bpy/<ver>/python/lib/python3.11/site-packages``. They must
 come FIRST on ``sys.path``: a PyPI OpenImageIO imported earlier breaks ``oslquery`` (pybind TypeDesc
-mismatch; see shared/NOTES-toolchain.md). Importing ``bpy`` itself is not needed for pxr/OIIO/oslquery.
+mismatch between the two OpenImageIO builds). Importing ``bpy`` itself is not needed for pxr/OIIO/oslquery.
 """
 
 from __future__ import annotations

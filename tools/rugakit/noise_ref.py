@@ -51,7 +51,7 @@ def to_unit3(h) -> np.ndarray:
 
 
 class Stream:
-    """ruga_rand: a per-cell stream of uniform numbers."""
+    """ruga_test_rand (tests/shaders/include/ruga_test/helpers.h): a per-cell stream of uniform numbers."""
 
     def __init__(self, state) -> None:
         self.state = _u32(state).copy()

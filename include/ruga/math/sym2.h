@@ -44,7 +44,6 @@ ruga_mat2 ruga_mat2_make(float m00, float m01, float m10, float m11)
 ruga_sym2 __operator__add__(ruga_sym2 x, ruga_sym2 y) { return ruga_sym2_make(x.a + y.a, x.b + y.b, x.c + y.c); }
 ruga_sym2 __operator__sub__(ruga_sym2 x, ruga_sym2 y) { return ruga_sym2_make(x.a - y.a, x.b - y.b, x.c - y.c); }
 ruga_sym2 __operator__mul__(ruga_sym2 x, float k) { return ruga_sym2_make(x.a * k, x.b * k, x.c * k); }
-ruga_sym2 __operator__mul__(float k, ruga_sym2 x) { return ruga_sym2_make(x.a * k, x.b * k, x.c * k); }
 
 ruga_mat2 __operator__mul__(ruga_mat2 x, ruga_mat2 y)
 {
@@ -54,9 +53,7 @@ ruga_mat2 __operator__mul__(ruga_mat2 x, ruga_mat2 y)
 
 ruga_mat2 ruga_mat2_from_sym(ruga_sym2 s) { return ruga_mat2_make(s.a, s.b, s.b, s.c); }
 
-float ruga_trace(ruga_sym2 m) { return m.a + m.c; }
 float ruga_det(ruga_sym2 m) { return m.a * m.c - m.b * m.b; }
-float ruga_det(ruga_mat2 m) { return m.m00 * m.m11 - m.m01 * m.m10; }
 
 // Inverse; the caller checks the determinant (ruga_det) first. A singular matrix returns zeros.
 ruga_sym2 ruga_inverse(ruga_sym2 m)
@@ -152,17 +149,6 @@ ruga_mat2 ruga_whitening(ruga_sym2 B)
 vector ruga_unwhiten(ruga_mat2 Linv, vector w)
 {
     return ruga_canonical_sign(ruga_mul_transpose_vec(Linv, w));
-}
-
-// Generalized symmetric eigenproblem A v = lambda B v (B SPD): l1 >= l2, B-orthonormal v1, v2.
-void ruga_generalized_eigen(ruga_sym2 A, ruga_sym2 B, output float l1, output float l2, output vector v1,
-                            output vector v2)
-{
-    ruga_mat2 Linv = ruga_whitening(B);
-    vector w1, w2;
-    ruga_eigen(ruga_congruence(Linv, A), l1, l2, w1, w2);
-    v1 = ruga_unwhiten(Linv, w1);
-    v2 = ruga_unwhiten(Linv, w2);
 }
 
 #endif  // RUGA_MATH_SYM2_H

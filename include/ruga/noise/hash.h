@@ -49,13 +49,6 @@ vector ruga_hash_to_unit3(int h)
 // Offset between successive members of a hash stream: Numerical Recipes' LCG increment.
 #define RUGA_HASH_STREAM 1013904223
 
-// A stream of random numbers for one cell: state starts at hash(cell, seed), each call advances it.
-float ruga_rand(output int state)
-{
-    state = ruga_hash(state + RUGA_HASH_STREAM);
-    return ruga_hash_to_unit(state);
-}
-
 int ruga_cell_seed(int ix, int iy, int iz, int seed)
 {
     return ruga_hash(ix, iy, iz, seed);

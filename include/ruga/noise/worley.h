@@ -361,8 +361,7 @@ void ruga_metric_ball(int metric, float exponent, int dims, output float V, outp
         V = dims == 3 ? 4.0 / 3.0 : 2.0;
         return;
     }
-    float p = metric == RUGA_METRIC_MANHATTAN ? 1.0
-            : metric == RUGA_METRIC_MINKOWSKI ? clamp(exponent, RUGA_MINKOWSKI_MIN, RUGA_MINKOWSKI_MAX) : 2.0;
+    float p = clamp(exponent, RUGA_MINKOWSKI_MIN, RUGA_MINKOWSKI_MAX);  // minkowski: the only metric left
     V = exp(n * (M_LN2 + ruga_lgamma(1.0 + 1.0 / p)) - ruga_lgamma(1.0 + n / p));
 }
 

@@ -1,0 +1,102 @@
+# SPDX-License-Identifier: BSD-3-Clause
+# Copyright Contributors to the Ruga Project.
+"""micro.h against NumPy: Eq. 6's cells (brute-force Worley), S1's quadrature, the pores' share."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.polynomial.hermite_e import hermegauss
+from numpy.polynomial.legendre import leggauss
+
+from rugakit import noise_ref as N
+
+CASES = {"euclidean3": ("euclidean", 3, 0.06, 0.06), "manhattan3": ("manhattan", 3, 0.06, 0.06),
+         "chebyshev2": ("chebyshev", 2, 0.06, 0.06), "hard2": ("euclidean", 2, 0.0, 0.04)}
+JITTER, SEED, TAU, EPS_L, EPS_U = 0.85, 7, 0.45, -0.2, 0.7
+
+
+def _flat(ctx, case, out, channels=1):
+    a = ctx.images[f"{case}.{out}"].astype(np.float64)
+    return a[..., :channels].reshape(-1, channels) if channels > 1 else a[..., 0].reshape(-1)
+
+
+def _soft_step(edge, x, a):
+    return (x >= edge).astype(np.float64) if a <= 0 else np.clip((x - edge) / a + 0.5, 0.0, 1.0)
+
+
+def check_cells(ctx):
+    for case, (metric, dims, soft, sigma) in CASES.items():
+        q = _flat(ctx, case, "q", 3)
+        f = N.worley(q, JITTER, metric, 3.0, SEED, dims)
+        ref = (_soft_step(sigma, f[:, 2] - f[:, 1], soft) * _soft_step(sigma, f[:, 1] - f[:, 0], soft)
+               * _soft_step(sigma, f[:, 3] - f[:, 1], soft))
+        cells, f0 = _flat(ctx, case, "cells"), _flat(ctx, case, "f0")
+        assert 0.3 < ref.mean() < 0.9 and ref.min() == 0.0, f"{case}: the grid misses furrows or plateaus"
+        err = np.abs(cells - ref)
+        # float32 distances: the soft ramp (slope 1/soft) amplifies their ~1e-7 rounding; a hard step flips
+        # only where a difference sits within rounding of sigma_t
+        bad = err > (1e-4 if soft > 0 else 0.5)
+        assert bad.sum() <= (0 if soft > 0 else 2), f"{case}: Eq. 6 differs from NumPy at {bad.sum()} pixels (max {err.max():.3g})"
+        assert np.abs(f0 - f[:, 0]).max() < 1e-5, f"{case}: f0 off by {np.abs(f0 - f[:, 0]).max():.3g}"
+
+
+def check_cells_derivative(ctx):
+    for case, (_metric, _dims, soft, _sigma) in CASES.items():
+        fd = _flat(ctx, case, "fd", 3)
+        d = _flat(ctx, case, "dcx")
+        central = (fd[:, 2] - fd[:, 0]) / 2e-3
+        # no kink or ramp end inside +-h: there the second difference is h |slope jump| (>= 1e-4 for jumps
+        # >= 0.1); inside the ramps the products of linear steps curve by far less
+        smooth = np.abs(fd[:, 2] - 2 * fd[:, 1] + fd[:, 0]) < 1e-4
+        assert smooth.sum() > 1000, f"{case}: too few smooth pixels ({smooth.sum()})"
+        if soft > 0:
+            assert (np.abs(d[smooth]) > 1.0).sum() > 100, f"{case}: the ramps are never crossed"
+            scale = np.abs(d).max()
+            err = np.abs(d - central)[smooth].max()
+            assert err < 2e-3 * scale, f"{case}: d cells/dx differs from central differences by {err:.3g}"
+        else:
+            assert np.all(d == 0.0), f"{case}: hard steps have no slope"
+
+
+def _contrast_ref(xi, g, z, w):
+    """E_z smoothstep(eps_l, eps_u, 1/2 + tau (g xi + sqrt(1 - g^2) z)) and its xi-slope, by the rule (z, w)."""
+    w = w / w.sum()
+    c = 0.5 + TAU * g[:, None] * xi[:, None] + TAU * np.sqrt(np.maximum(0.0, 1.0 - g * g))[:, None] * z[None]
+    t = np.clip((c - EPS_L) / (EPS_U - EPS_L), 0.0, 1.0)
+    value = (t * t * (3 - 2 * t) * w).sum(1)
+    slope = ((6 * t * (1 - t) / (EPS_U - EPS_L)) * w).sum(1) * TAU * g
+    return value, slope
+
+
+def check_contrast(ctx):
+    case = "euclidean3"
+    inp = _flat(ctx, case, "inputs", 3)
+    xi, g = inp[:, 0], inp[:, 1]
+    value, slope, cfd = _flat(ctx, case, "contrast"), _flat(ctx, case, "cslope"), _flat(ctx, case, "cfd")
+    # the header's 5-point Gauss-Hermite rule, in NumPy (probabilists' nodes: z ~ N(0, 1))
+    z5, w5 = hermegauss(5)
+    v5, s5 = _contrast_ref(xi, g, z5, w5)
+    assert np.abs(value - v5).max() < 2e-5 and np.abs(slope - s5).max() < 2e-4, \
+        f"S1 differs from its 5-point rule: {np.abs(value - v5).max():.3g}, slope {np.abs(slope - s5).max():.3g}"
+    assert np.abs(slope - cfd).max() < 1e-3, "dS1/dxi is not the slope of S1 (central differences)"
+    # against the expectation itself (100 nodes): the 5-point rule's error on the clamped smoothstep, measured
+    # 0.0137 in value (0.012 at g -> 0, the global mean) and 0.048 in slope for tau_s 0.45, window [-0.2, 0.7]
+    vx, sx = _contrast_ref(xi, g, *hermegauss(100))
+    assert np.abs(value - vx).max() < 0.015, f"S1 is {np.abs(value - vx).max():.3g} from its expectation"
+    assert np.abs(slope - sx).max() < 0.05, f"dS1/dxi is {np.abs(slope - sx).max():.3g} from the expectation's"
+
+
+def check_pore_share(ctx):
+    for case, (metric, dims, _soft, _sigma) in CASES.items():
+        inp = _flat(ctx, case, "inputs", 3)
+        rc, a = inp[:, 2], 0.3 * inp[:, 1]
+        # the metric's unit-ball volume (one feature point per cell): P(f0 < r) = 1 - exp(-V r^dims)
+        V = {"euclidean": 4 / 3 * np.pi if dims == 3 else np.pi, "manhattan": 4 / 3 if dims == 3 else 2.0,
+             "chebyshev": 2.0 ** dims}[metric]
+        x, w = leggauss(200)
+        t = np.maximum(rc[:, None] + 0.5 * a[:, None] * x[None], 0.0)
+        ramp = ((1 - np.exp(-V * t ** dims)) * w[None]).sum(1) / 2  # mean over [rc - a/2, rc + a/2]
+        ref = np.where(a > 0, ramp, 1 - np.exp(-V * np.maximum(rc, 0) ** dims))
+        pore = _flat(ctx, case, "pore")
+        assert pore.max() > 0.1, f"{case}: pore share never large"
+        assert np.abs(pore - ref).max() < 1e-3, f"{case}: pore share off by {np.abs(pore - ref).max():.3g}"

@@ -53,36 +53,6 @@ int ruga_varies(point p)
     return dot(dx, dx) > 0.0 || dot(dy, dy) > 0.0;
 }
 
-int ruga_parse_pref_space(string name, output string space)
-{
-    space = "object";
-    if (name == "object" || name == "world" || name == "common") {
-        space = name;
-        return 1;
-    }
-    return 0;
-}
-
-int ruga_parse_uv_source(string name, output int source)
-{
-    source = RUGA_UV_AUTO;
-    if (name == "auto")
-        return 1;
-    if (name == "st") {
-        source = RUGA_UV_ST;
-        return 1;
-    }
-    if (name == "primvar") {
-        source = RUGA_UV_PRIMVAR;
-        return 1;
-    }
-    if (name == "uv") {
-        source = RUGA_UV_UV;
-        return 1;
-    }
-    return 0;
-}
-
 // One attribute name, plain then in the ("primvar", name) form; with derivatives where the host has them.
 int ruga_lookup_point(string name, output point value)
 {

@@ -61,18 +61,6 @@ float ruga_wrinkle_response(float eps_c, float eps_s, float threshold, float ful
 #define RUGA_RESPONSE_ARTIST 0
 #define RUGA_RESPONSE_PHYSICAL 1
 
-int ruga_parse_response_model(string name, output int model)
-{
-    model = RUGA_RESPONSE_ARTIST;
-    if (name == "artist")
-        return 1;
-    if (name == "physical") {
-        model = RUGA_RESPONSE_PHYSICAL;
-        return 1;
-    }
-    return 0;
-}
-
 // (1): wavelength for film thickness h (scene units) and stiffness ratio r = Ebar_f / Ebar_s.
 float ruga_fold_wavelength(float h, float r)
 {

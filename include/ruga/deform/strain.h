@@ -22,8 +22,9 @@
 #include "ruga/deform/metric.h"
 #include "ruga/math/sym2.h"
 
-#define RUGA_MODEL_PAPER 0
-#define RUGA_MODEL_INTRINSIC 1
+// strain_model and strain_measure codes, in the order of their options (ruga/util/enum.h)
+#define RUGA_MODEL_INTRINSIC 0
+#define RUGA_MODEL_PAPER 1
 #define RUGA_MEASURE_CAUCHY_GREEN 0
 #define RUGA_MEASURE_EULER_ALMANSI 1
 
@@ -51,31 +52,6 @@ struct ruga_deformation {
     vector n_rest;          // unit normals of the rest and deformed Jacobians (n_p, n_q)
     vector n_def;
 };
-
-// Parse the enum parameters; return 0 for an unknown value (the caller reports it with error()).
-int ruga_parse_strain_model(string name, output int model)
-{
-    model = RUGA_MODEL_INTRINSIC;
-    if (name == "intrinsic")
-        return 1;
-    if (name == "paper") {
-        model = RUGA_MODEL_PAPER;
-        return 1;
-    }
-    return 0;
-}
-
-int ruga_parse_strain_measure(string name, output int measure)
-{
-    measure = RUGA_MEASURE_CAUCHY_GREEN;
-    if (name == "cauchy_green")
-        return 1;
-    if (name == "euler_almansi") {
-        measure = RUGA_MEASURE_EULER_ALMANSI;
-        return 1;
-    }
-    return 0;
-}
 
 // Eigenvalues lambda1 >= lambda2 and directions of the SPD tensor X, through X itself (Cauchy-Green, Eq. 3)
 // or through the Euler-Almansi tensor e = (I - X^-1)/2 (Eq. 4): lambda = 1/(1 - 2 mu).

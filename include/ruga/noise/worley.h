@@ -62,32 +62,22 @@
 #define RUGA_NOISE_WORLEY_H
 
 #include "ruga/noise/hash.h"
+#include "ruga/util/enum.h"
 
 #define RUGA_METRIC_EUCLIDEAN 0
 #define RUGA_METRIC_SQUARED 1
 #define RUGA_METRIC_MANHATTAN 2
 #define RUGA_METRIC_CHEBYSHEV 3
 #define RUGA_METRIC_MINKOWSKI 4
-#define RUGA_METRIC_NAMES "\"euclidean\", \"squared\", \"manhattan\", \"chebyshev\", \"minkowski\""
 
 // Smallest Minkowski exponent accepted: the search cost grows as (3^(1/p))^3 below 1.
 #define RUGA_MINKOWSKI_MIN 0.5
 #define RUGA_MINKOWSKI_MAX 64.0
 
-// Metric id of a name, or -1 when the name is not one of RUGA_METRIC_NAMES.
+// Metric id (RUGA_METRIC_*) of a name, or -1 when the name is not one of the five.
 int ruga_metric_id(string name)
 {
-    if (name == "euclidean")
-        return RUGA_METRIC_EUCLIDEAN;
-    if (name == "squared")
-        return RUGA_METRIC_SQUARED;
-    if (name == "manhattan")
-        return RUGA_METRIC_MANHATTAN;
-    if (name == "chebyshev")
-        return RUGA_METRIC_CHEBYSHEV;
-    if (name == "minkowski")
-        return RUGA_METRIC_MINKOWSKI;
-    return -1;
+    return ruga_enum_index(name, "euclidean", "squared", "manhattan", "chebyshev", "minkowski");
 }
 
 // Distance of a difference vector in a metric, over all three components (2D callers pass z = 0).

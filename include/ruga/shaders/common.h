@@ -13,6 +13,7 @@
 #define RUGA_SHADERS_COMMON_H
 
 #include "ruga/deform/binding.h"
+#include "ruga/util/enum.h"
 
 // Rest pose, UV map and their spaces (binding.h): the first four parameters of every Ruga shader.
 #define RUGA_GEOMETRY_PARAMETERS \
@@ -77,11 +78,7 @@
 // noise_space: 0 rest, 1 uv; an unknown name is an error naming the shader, and "rest" is used.
 int ruga_noise_space(string shader, string name)
 {
-    if (name == "uv")
-        return 1;
-    if (name != "rest")
-        error("%s: noise_space \"%s\" is not one of \"rest\", \"uv\" (using \"rest\")", shader, name);
-    return 0;
+    return ruga_enum(shader, "noise_space", name, "rest", "uv", "", "", "");
 }
 
 // The binding of RUGA_GEOMETRY_PARAMETERS (binding.h): parse the two enums (errors name the shader), bind,
@@ -90,14 +87,9 @@ int ruga_noise_space(string shader, string name)
 ruga_binding ruga_shader_bind(string shader, point Pref, point st, string pref_space, string uv_source,
                               int warn_rest, string no_rest)
 {
-    string space;
-    if (!ruga_parse_pref_space(pref_space, space))
-        error("%s: pref_space \"%s\" is not one of \"object\", \"world\", \"common\" (using \"object\")", shader,
-              pref_space);
-    int uv_mode;
-    if (!ruga_parse_uv_source(uv_source, uv_mode))
-        error("%s: uv_source \"%s\" is not one of \"auto\", \"st\", \"primvar\", \"uv\" (using \"auto\")", shader,
-              uv_source);
+    // the space names are the options themselves
+    string space = ruga_enum(shader, "pref_space", pref_space, "object", "world", "common", "", "") ? pref_space : "object";
+    int uv_mode = ruga_enum(shader, "uv_source", uv_source, "auto", "st", "primvar", "uv", "");  // RUGA_UV_*
     ruga_binding bind = ruga_bind(P, Pref, space, st, uv_mode);
     if (uv_mode == RUGA_UV_AUTO && bind.uv_source == RUGA_UV_UV)
         warning("%s: no UV map: the UV (st) parameter is not bound and no st or uv primvar was found; using the "

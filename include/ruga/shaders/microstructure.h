@@ -51,11 +51,8 @@ void ruga_microstructure_shade(
     output normal bump_normal, output float roughness, output float anisotropy, output vector aniso_direction,
     output normal specular_normal, output float rest_binding, output float uv_binding)
 {
-    int metric_id = ruga_metric_id(metric);
-    if (metric_id < 0) {
-        error("ruga_microstructure: metric \"%s\" is not one of %s (using \"euclidean\")", metric, RUGA_METRIC_NAMES);
-        metric_id = RUGA_METRIC_EUCLIDEAN;
-    }
+    int metric_id = ruga_enum("ruga_microstructure", "metric", metric, "euclidean", "squared", "manhattan",
+                              "chebyshev", "minkowski");  // RUGA_METRIC_*
     int uv_space = ruga_noise_space("ruga_microstructure", noise_space);
     int dims = uv_space ? 2 : 3;
     // Binding (binding.h): without a rest pose the pattern sits on P in object space (it slides where the

@@ -39,14 +39,10 @@ void ruga_wrinkles_shade(
     output float compression, output vector stretch_dir, output vector compression_dir, output float area_ratio,
     output float rest_binding, output float uv_binding)
 {
-    int model, measure;
-    if (!ruga_parse_strain_model(strain_model, model))
-        error("ruga_wrinkles: strain_model \"%s\" is not one of \"intrinsic\", \"paper\" (using \"intrinsic\")", strain_model);
-    if (!ruga_parse_strain_measure(strain_measure, measure))
-        error("ruga_wrinkles: strain_measure \"%s\" is not one of \"cauchy_green\", \"euler_almansi\" (using \"cauchy_green\")", strain_measure);
-    int response;
-    if (!ruga_parse_response_model(response_model, response))
-        error("ruga_wrinkles: response_model \"%s\" is not one of \"artist\", \"physical\" (using \"artist\")", response_model);
+    int model = ruga_enum("ruga_wrinkles", "strain_model", strain_model, "intrinsic", "paper", "", "", "");
+    int measure = ruga_enum("ruga_wrinkles", "strain_measure", strain_measure, "cauchy_green", "euler_almansi", "", "",
+                            "");
+    int response = ruga_enum("ruga_wrinkles", "response_model", response_model, "artist", "physical", "", "", "");
     int uv_space = ruga_noise_space("ruga_wrinkles", noise_space);
 
     // Binding: the rest pose and the UV map as the host delivers them, P and rest in object space (binding.h)

@@ -116,3 +116,22 @@ def check_extreme_ratios(ctx):
         huge, zero = v > 1e3, v == 0
         assert np.all(huge | zero) and huge.mean() > 0.9, \
             f"{name}: strain should be huge or fall back to 0 ({huge.mean():.3f} huge, min {v.min():.3g})"
+
+
+def check_unknown_enum_values_are_rejected(ctx):
+    """A misspelt enum value is an error naming the shader, the parameter and the options (ruga/util/enum.h),
+    and the first option is used: the outputs equal the default's. For both shaders, one enum each."""
+    for shader, param, options, output in (
+            ("ruga_wrinkles", "strain_model", '"intrinsic", "paper"', "compression"),
+            ("ruga_wrinkles", "uv_source", '"auto", "st", "primvar", "uv"', "compression"),
+            ("ruga_microstructure", "metric", '"euclidean", "squared", "manhattan", "chebyshev", "minkowski"', "cells")):
+        good = f"{shader}_{param}_default"
+        ctx.bake(good, "plane_uniaxial_compress", [output], res=[16, 16], shader=shader)
+        bad = f"{shader}_{param}_bogus"
+        proc = ctx.bake(bad, "plane_uniaxial_compress", [output], res=[16, 16], shader=shader,
+                        params={param: "Bogus"}, args=["--verbose"])
+        text = proc.stdout + proc.stderr
+        want = f'{shader}: {param} "Bogus" is not one of {options} (using "{options.split(",")[0].strip(chr(34))}")'
+        assert want in text, f"no error '{want}' in the renderer's log:\n{text[-1500:]}"
+        assert np.array_equal(ctx.images[f"{good}.{output}"], ctx.images[f"{bad}.{output}"]), \
+            f"{shader}.{param} = Bogus does not fall back to the first option"

@@ -46,7 +46,7 @@ void ruga_microstructure_shade(
     float eps_u, float gabor_frequency, float gabor_bandwidth, int gabor_impulses, vector direction,
     vector compression_dir, float pore_radius, float pore_depth, float micro_amplitude, float base_height,
     vector base_gradient, float wrinkle_amount, float wrinkle_flattening, vector slope_covariance,
-    float base_roughness, float filter_width, int base_gradient_connected,
+    string height_map, float height_map_scale, float base_roughness, float filter_width, int base_gradient_connected,
     output float height, output vector height_gradient, output float micro_height, output float cells,
     output normal bump_normal, output float roughness, output float anisotropy, output vector aniso_direction,
     output normal specular_normal, output float rest_binding, output float uv_binding)
@@ -182,10 +182,31 @@ void ruga_microstructure_shade(
     height = base_height + micro_height;
     vector dmicro = keep * (A * (dS1 * C + S1 * dC) - pd * dpore);  // (Dx, Dy) of micro_height
 
+    // A baked height (b2r.h: the moments of a bump-slopes texture, filtered by texture() over the footprint):
+    // its mean joins the relief, its resolved slope (per UV unit) the bump, its unresolved slope covariance
+    // (per UV unit squared) the bump-to-roughness below; scaled by the map's scale and flattened like the relief.
+    float map_h = 0.0, map_k = keep * height_map_scale;
+    vector map_slope = vector(0);
+    ruga_sym2 map_cov = ruga_sym2_make(0, 0, 0);
+    int have_map = 0;
+    if (height_map != "") {
+        have_map = ruga_moments_lookup(height_map, uvp, 0.0, map_h, map_slope, map_cov) && isfinite(map_k);
+        if (have_map) {
+            micro_height += map_k * map_h;
+            height = base_height + micro_height;
+        } else
+            warning("ruga_microstructure: height_map \"%s\" cannot be read as a texture (or its scale is not "
+                    "finite); no baked height", height_map);
+    }
+
     // Bumped normal from the analytic screen derivatives of micro_height, mapped to st derivatives, plus the
     // layer below's (its height_gradient when connected, else Dx/Dy of base_height), onto the deformed surface.
     float hs, ht;
     ruga_st_derivatives(dmicro[0], dmicro[1], Dx(uvp), Dy(uvp), hs, ht);
+    if (have_map) {
+        hs += map_k * map_slope[0];
+        ht += map_k * map_slope[1];
+    }
     float bs, bt;
     ruga_layer_st_gradient(base_height, base_gradient, base_gradient_connected, Dx(uvp), Dy(uvp), bs, bt);
     hs += bs;
@@ -217,6 +238,10 @@ void ruga_microstructure_shade(
         vector pB = uv_space ? ruga_pullback_st(dP_ds, dP_dt, B) * uv_scale
                              : ruga_pullback(dPref_ds, dPref_dt, dP_ds, dP_dt, B);
         Cm = ruga_sym2_make(var_micro * dot(pT, pT), var_micro * dot(pT, pB), var_micro * dot(pB, pB));
+    }
+    if (have_map) {
+        ruga_sym2 Cb = ruga_cov_st_to_frame(map_cov, ruga_pullback_st(dP_ds, dP_dt, T), ruga_pullback_st(dP_ds, dP_dt, B));
+        Cm = Cm + Cb * (map_k * map_k);
     }
     ruga_sym2 Cw = ruga_sym2_make(slope_covariance[0], slope_covariance[1], slope_covariance[2]);
     float au, av;

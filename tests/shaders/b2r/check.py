@@ -120,3 +120,45 @@ def check_microstructure_layers_roughness(ctx):
     far = float(ctx.images["micro_far.roughness"].mean())
     print(f"  skin microstructure at 16 px over 10 cm: roughness {far:.3f} (base 0.3)")
     assert far > 0.35, "unresolved pores and furrows did not raise the roughness"
+
+
+def check_microstructure_baked_height(ctx):
+    """ruga_microstructure's Baked Height (a bump-slopes texture, its procedural relief off): the sinusoid's
+    height and slope where the pixel resolves it (the bump normal tilts by the analytic slope), its slope
+    variance as analytic roughness and anisotropy where it does not; a missing map warns and changes nothing."""
+    tex = _moments(ctx, "sin_micro", _sinusoid(1024))
+    off = {"micro_amplitude": 0.0, "pore_depth": 0.0, "base_roughness": R0}
+    var = (2 * np.pi * K * A / 0.1) ** 2 / 2
+    ctx.bake("map_resolved", "plane_rest", ["height", "micro_height", "bump_normal", "roughness"], res=[128, 128],
+             shader="ruga_microstructure", params=dict(off, height_map=tex, height_map_scale=2.0))
+    s = (np.arange(128) + 0.5) / 128
+    want_h = 2.0 * A * np.sin(2 * np.pi * K * s)[None, :]
+    h = ctx.images["map_resolved.height"][..., 0].astype(np.float64)
+    assert np.abs(ctx.images["map_resolved.micro_height"][..., 0] - h).max() == 0, "micro_height is not the height"
+    # texture() filters over the pixel (1/128 of st): the box average of a sinusoid keeps sinc(K/128) = 0.9968
+    assert np.abs(h - want_h).max() < 0.02 * 2 * A, f"baked height off by {np.abs(h - want_h).max():.3g}"
+    slope = 2.0 * A * 2 * np.pi * K / 0.1 * np.cos(2 * np.pi * K * s)[None, :]  # dh/dx on the 0.1 m plane
+    n = ctx.images["map_resolved.bump_normal"].astype(np.float64)
+    tilt = -n[..., 0] / n[..., 2]  # a height field's normal is (-h_x, -h_y, 1) up to length
+    # maketx --bumpslopes differentiates one-sidedly at the map's border: the edge columns are off by 7 %
+    tilt, slope = tilt[:, 1:-1], slope[:, 1:-1]
+    assert np.abs(tilt - slope).max() < 0.02 * np.abs(slope).max(), \
+        f"bump slope off by {np.abs(tilt - slope).max():.3g} of {np.abs(slope).max():.3g}"
+    ctx.bake("map_unresolved", "plane_rest", ["roughness", "anisotropy", "aniso_direction"], res=[4, 4],
+             shader="ruga_microstructure", params=dict(off, height_map=tex, height_map_scale=2.0))
+    a0 = R0 * R0
+    au, av = np.sqrt(a0 * a0 + 2 * 4 * var), a0  # scale 2: four times the slope variance
+    rough = ctx.images["map_unresolved.roughness"].ravel().astype(np.float64)
+    aniso = ctx.images["map_unresolved.anisotropy"].ravel().astype(np.float64)
+    assert abs(np.median(rough) / np.sqrt(np.sqrt(au * av)) - 1) < 0.05, "baked height: roughness not analytic"
+    assert abs(np.median(aniso) - (1 - av / au)) < 0.03, "baked height: anisotropy not analytic"
+    d = ctx.images["map_unresolved.aniso_direction"].reshape(-1, 3)
+    assert np.abs(np.abs(d[:, 0]) - 1).max() < 1e-3, "anisotropy direction should be along k (x)"
+    # a map that cannot be read: one warning, the same outputs as none
+    missing = os.path.join(ctx.out_dir, "no_such_map.tx")
+    proc = ctx.bake("map_missing", "plane_rest", ["height", "roughness"], res=[8, 8], shader="ruga_microstructure",
+                    params=dict(off, height_map=missing), args=["--verbose"])
+    assert f'height_map "{missing}" cannot be read' in proc.stdout + proc.stderr, "no warning for a missing map"
+    ctx.bake("map_none", "plane_rest", ["height", "roughness"], res=[8, 8], shader="ruga_microstructure", params=off)
+    for o in ("height", "roughness"):
+        assert np.array_equal(ctx.images[f"map_missing.{o}"], ctx.images[f"map_none.{o}"]), f"missing map changed {o}"

@@ -42,7 +42,8 @@ def check_defaults_are_the_skin_preset(ctx):
                                        err_msg=f"{name}: default differs from the skin preset")
     # and the skin preset sets every parameter that shapes the look
     layout = {"Pref", "st", "pref_space", "uv_source", "seed", "noise_space", "uv_scale", "base_height", "base_gradient", "wrinkle_amount",
-              "compression_dir", "slope_covariance", "filter_width"}
+              "compression_dir", "slope_covariance", "filter_width",
+              "height_map", "height_map_scale"}  # an asset's baked map, not a look
     missing = {n for n, p in info.items() if not p["output"]} - layout - set(skin)
     assert not missing, f"skin preset leaves out {sorted(missing)}"
 

@@ -311,3 +311,17 @@ def test_varying_rest_on_subdivision_surface_is_noted(tmp_path: Path, interp: st
     sd = read_stage(write(tmp_path, usda(body(pref=pref, scheme=f'uniform token subdivisionScheme = "{scheme}"'))))
     hits = [n for n in sd.notes if "varying" in n and "vertex interpolation" in n]
     assert bool(hits) == noted, sd.notes
+
+
+def test_region_masks(tmp_path: Path) -> None:
+    """The painted masks primvars:region / region2 (float[], vertex, one per point) land in MeshData.masks by
+    name, values as authored; absent ones are absent; wrong type, interpolation or count is an error."""
+    vals = [0, 0.25, 0.5, 1, 0, 0.125, 0.75]
+    ok = body(more=f'float[] primvars:region2 = {vals} (interpolation = "vertex")')
+    md = read_stage(write(tmp_path, usda(ok)), None).meshes[0]
+    assert list(md.masks) == ["region2"] and np.array_equal(md.masks["region2"], vals)
+    assert read_stage(write(tmp_path, usda(body()), "plain.usda"), None).meshes[0].masks == {}
+    for i, (more, fragment) in enumerate(((f'float[] primvars:region = {vals} (interpolation = "faceVarying")', "interpolation"),
+                           ('float[] primvars:region = [0, 1] (interpolation = "vertex")', "2 values for 7 points"),
+                           (f'int[] primvars:region = {[int(v) for v in vals]} (interpolation = "vertex")', "expected float[]"))):
+        assert_error(write(tmp_path, usda(body(more=more)), f"bad{i}.usda"), "primvars:region", fragment)

@@ -127,11 +127,12 @@ BINDINGS = ("param", "lookup", "none")
 
 
 def script_node(nt: Any, path: str, params: dict[str, Any] | None = None, quiet: bool = True,
-                strict: bool = True, rest_attribute: str = "Pref", bind: str = "param") -> Any:
+                strict: bool = True, rest_attribute: str = "Pref", bind: str = "param",
+                masks: tuple[str, ...] = ()) -> Any:
     """A Script node for the compiled shader at `path` in node tree `nt`, its `Pref` input bound to the mesh
     attribute `rest_attribute` (Attribute node; only when `bind` is "param") and its `st` input to the UV map
-    st (UV Map node) — the binding contract — and `params` set as socket values (unknown names are an error
-    when `strict`)."""
+    st (UV Map node) — the binding contract —, the mesh's painted `masks` (wiring.MASK_NAMES it stores) into the
+    inputs of their names, and `params` set as socket values (unknown names are an error when `strict`)."""
     with silenced(quiet):
         import cycles.osl  # the add-on module that creates sockets from the .oso
 
@@ -145,9 +146,10 @@ def script_node(nt: Any, path: str, params: dict[str, Any] | None = None, quiet:
         raise RugaError(f"{path}: Cycles could not load the shader: {'; '.join(reports) or 'no outputs'}")
     if bind not in BINDINGS:
         raise RugaError(f"binding '{bind}' is not one of {', '.join(BINDINGS)}")
-    from .wiring import bind_geometry
+    from .wiring import bind_geometry, bind_masks
 
     bind_geometry(nt, node, rest_attribute if bind == "param" else None, "st")
+    bind_masks(nt, node, masks)
     for name, value in (params or {}).items():
         sock = node.inputs.get(name)
         if sock is None:
@@ -173,7 +175,7 @@ class BeautyMixin:
         previous = None
         for iface, params in layers:
             node = script_node(nt, iface.path, params, self.quiet, strict=False, rest_attribute=self.rest_attribute,
-                               bind=self.bind)
+                               bind=self.bind, masks=self.masks)
             if previous is not None:
                 link_layers(nt, previous, node, LAYER_LINKS)
             previous = node
@@ -344,6 +346,7 @@ class Session(BeautyMixin):
         self.material = None
         self.bind = "param"
         self.rest_attribute = "Pref"
+        self.masks: tuple[str, ...] = ()  # painted region masks every mesh stores (wiring.MASK_NAMES)
         self._iface: ShaderInterface | None = None
         _python_sigint()
 
@@ -372,6 +375,9 @@ class Session(BeautyMixin):
                             "pass one rest attribute name")
         self.bind = bind
         self.rest_attribute = names.pop() if names else "Pref"
+        from .wiring import MASK_NAMES
+
+        self.masks = tuple(n for n in MASK_NAMES if stage.meshes and all(n in md.masks for md in stage.meshes))
         for ob in list(self.objects) + [c for pair in getattr(self, "_cages", []) for c in pair if c]:
             bpy.data.objects.remove(ob, do_unlink=True)
         self.objects, self._cages, self._levels = [], [], subdiv_levels
@@ -413,6 +419,8 @@ class Session(BeautyMixin):
         uv = me.uv_layers.new(name="st")
         st = np.asarray(md.st, dtype=np.float64)[np.asarray(md.st_indices, dtype=np.int64)]
         uv.data.foreach_set("uv", np.nan_to_num(st).astype(np.float32).ravel())
+        for mname, values in md.masks.items():  # painted masks: point attributes, subdivided like P
+            me.attributes.new(mname, "FLOAT", "POINT").data.foreach_set("value", _finite(values).astype(np.float32))
         me.update(calc_edges=True)
         me.validate(verbose=False, clean_customdata=False)
         return me
@@ -466,7 +474,8 @@ class Session(BeautyMixin):
     def set_shader(self, iface: ShaderInterface, params: dict[str, Any]) -> None:
         """(Re)build the material: Script node with Pref/st bound, parameters set, Emission output."""
         mat, nt = self._fresh_material("ruga_material")
-        script = script_node(nt, iface.path, params, self.quiet, rest_attribute=self.rest_attribute, bind=self.bind)
+        script = script_node(nt, iface.path, params, self.quiet, rest_attribute=self.rest_attribute, bind=self.bind,
+                             masks=self.masks)
         emission = nt.nodes.new("ShaderNodeEmission")
         emission.inputs["Strength"].default_value = 1.0
         out = nt.nodes.new("ShaderNodeOutputMaterial")

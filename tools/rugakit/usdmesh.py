@@ -11,7 +11,10 @@ The contract (what :func:`read_stage` accepts):
 - the rest pose is the first of ``primvars:Pref``, ``primvars:__Pref`` (RenderMan), ``primvars:pref``
   (``UsdUtilsGetPrefName()``, what maya-usd writes) and ``primvars:rest_position`` (Blender) that is authored
   (``point3f[]``, vertex interpolation, one value per point); without any, the rest pose is ``points`` at the
-  stage's start time code, and a note says so.
+  stage's start time code, and a note says so;
+- optional painted region masks: the float primvars of :data:`MASK_PRIMVARS` (``primvars:region`` and
+  ``primvars:region2``, ``vertex`` interpolation, one value per point; the wrinkles' Region Mask and Region 2 Mask,
+  matched by name as a renderer binds a primvar to a ``lockgeom = 0`` parameter) land in :attr:`MeshData.masks`.
 
 Spaces: :attr:`MeshData.points` and :attr:`MeshData.rest` are both in OBJECT space, as authored; the prim's
 local-to-world transform at the frame is :attr:`MeshData.transform` (:meth:`MeshData.world_points` applies
@@ -35,6 +38,8 @@ import numpy as np
 from .errors import RugaError
 
 REST_PRIMVARS = ("Pref", "__Pref", "pref", "rest_position")  # looked up in this order
+#: Float primvars read as painted masks, named as the ruga_wrinkles parameters they feed (issue #16).
+MASK_PRIMVARS = ("region", "region2")
 _FLOAT2_TYPES = ("GfVec2f", "GfVec2d", "GfVec2h")  # float2/texCoord2f and their double/half forms
 _FLOAT3_TYPES = ("GfVec3f", "GfVec3d", "GfVec3h")
 
@@ -54,6 +59,7 @@ class MeshData:
     subdivision: str  # subdivisionScheme token; unauthored reads as USD's fallback "catmullClark"
     animated: bool = False  # points has more than one time sample
     transform: np.ndarray = field(default_factory=lambda: np.eye(4))  # local-to-world at the frame (row vectors)
+    masks: dict[str, np.ndarray] = field(default_factory=dict)  # MASK_PRIMVARS present: name -> (N,) values
 
     @property
     def rest_name(self) -> str:
@@ -246,6 +252,21 @@ def _read_mesh(prim: Any, time: Any, rest_time: Any, where: str, notes: list[str
         notes.append(f"mesh {path} has no rest primvar ({', '.join(REST_PRIMVARS)}); rest pose = points at time "
                      f"{rest_label}")
 
+    masks = {}
+    for name in MASK_PRIMVARS:
+        mp = api.GetPrimvar(name)
+        if not (mp and mp.HasAuthoredValue()):
+            continue
+        mtype = mp.GetTypeName()
+        if not (mtype.isArray and mtype.scalarType.type.typeName == "float"):
+            raise RugaError(f"{where}: primvars:{name} has type {mtype} (expected float[])")
+        if mp.GetInterpolation() not in ("vertex", "varying"):
+            raise RugaError(f"{where}: primvars:{name} has interpolation '{mp.GetInterpolation()}' (expected vertex)")
+        mvals = _as_array(mp.ComputeFlattened(time), np.float64, None)
+        if mvals.shape[0] != n:
+            raise RugaError(f"{where}: primvars:{name} has {mvals.shape[0]} values for {n} points")
+        masks[name] = mvals
+
     animated = mesh.GetPointsAttr().GetNumTimeSamples() > 1
     return MeshData(
         path=path,
@@ -259,6 +280,7 @@ def _read_mesh(prim: Any, time: Any, rest_time: Any, where: str, notes: list[str
         subdivision=scheme,
         transform=m,
         animated=animated,
+        masks=masks,
     )
 
 

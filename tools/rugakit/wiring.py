@@ -9,6 +9,9 @@ rugakit, not even bpy: every function works on the node tree, nodes and object i
   the rest-pose attribute, its ``st`` input from a UV Map node. Under Cycles a shader's own
   ``getattribute()`` sees a mesh attribute only when some node of the material requests it, so the
   attribute must be named here (see :func:`rest_attribute`);
+- painted region masks (issue #16): a mesh attribute named as a Script node input of :data:`MASK_NAMES`
+  (``region``, ``region2``: the USD primvars of those names, or a user's painted attribute) feeds that input
+  through an Attribute node (:func:`bind_masks`), as a renderer binds a primvar to a ``lockgeom = 0`` parameter;
 - layering: a later shader's inputs from an earlier one's outputs (``layer_links``, harness.LAYER_LINKS);
 - the Principled BSDF: the preset's ``material`` values (``sockets``, harness.MATERIAL_SOCKETS), the last
   layer's ``bump_normal`` into Normal and, with bump-to-roughness, its ``roughness`` into Roughness,
@@ -24,6 +27,8 @@ from typing import Any
 REST_NAMES = ("Pref", "__Pref", "pref", "rest_position")
 #: Blender's own rest attribute (Object.add_rest_position_attribute: positions before shape keys and modifiers).
 BLENDER_REST = "rest_position"
+#: Mesh attributes that feed the ruga_wrinkles inputs of the same name (the painted skin regions, issue #16).
+MASK_NAMES = ("region", "region2")
 #: Cycles' Principled BSDF: alpha_v / alpha_u = 1 - ANISO_SCALE * Anisotropic (docs/b2r.md).
 ANISO_SCALE = 0.9
 
@@ -62,6 +67,26 @@ def bind_geometry(nt: Any, node: Any, rest: str | None, uv_map: str, attr: Any =
             uvn.uv_map = uv_map
         nt.links.new(uvn.outputs["UV"], node.inputs["st"])
     return attr, uvn
+
+
+def mask_attributes(ob: Any) -> list[str]:
+    """The :data:`MASK_NAMES` that ``ob``'s mesh stores as attributes, in that order."""
+    attrs = getattr(getattr(ob, "data", None), "attributes", None)
+    return [name for name in MASK_NAMES if attrs is not None and attrs.get(name) is not None]
+
+
+def bind_masks(nt: Any, node: Any, names: list[str] | tuple[str, ...]) -> list[str]:
+    """Link each of ``names`` that is an input of ``node`` to an Attribute node (type Geometry) reading the
+    mesh attribute of that name (its Fac). Returns the inputs linked."""
+    linked = []
+    for name in names:
+        if name in node.inputs:
+            attr = nt.nodes.new("ShaderNodeAttribute")
+            attr.attribute_type = "GEOMETRY"
+            attr.attribute_name = name
+            nt.links.new(attr.outputs["Fac"], node.inputs[name])
+            linked.append(name)
+    return linked
 
 
 def link_layers(nt: Any, previous: Any, node: Any, layer_links: dict[str, str]) -> list[str]:

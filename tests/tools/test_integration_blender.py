@@ -417,9 +417,9 @@ print("RESULT " + json.dumps(out))
 '''
 
 
-def _run_face_script(script_text: str, addon_zip: str, tmp_path) -> dict:
-    """Run one of the face scripts in a fresh bpy process (the add-on installed into a private user dir) and
-    return its RESULT record; skips when the asset is absent."""
+def _run_face_script(script_text: str, addon_zip: str, tmp_path, asset: str = ICT_FACE) -> dict:
+    """Run one of the face scripts on `asset` in a fresh bpy process (the add-on installed into a private user
+    dir) and return its RESULT record; skips when the face is absent."""
     if not os.path.isfile(ICT_FACE):
         pytest.skip(f"{ICT_FACE} is absent (the ICT-FaceKit head is not in this checkout)")
     user = tmp_path / "user"
@@ -427,7 +427,7 @@ def _run_face_script(script_text: str, addon_zip: str, tmp_path) -> dict:
     script = tmp_path / "face_script.py"
     script.write_text(script_text.replace("# MESH_HELPER", MESH_HELPER))
     env = dict(os.environ, BLENDER_USER_RESOURCES=str(user), RUGA_TOOLS=TOOLS)
-    proc = subprocess.run([sys.executable, str(script), addon_zip, str(tmp_path), ICT_FACE], capture_output=True,
+    proc = subprocess.run([sys.executable, str(script), addon_zip, str(tmp_path), asset], capture_output=True,
                           text=True, env=env, timeout=600)
     lines = [l for l in proc.stdout.splitlines() if l.startswith("RESULT ")]
     assert proc.returncode == 0 and lines, proc.stdout[-3000:] + proc.stderr[-3000:]
@@ -492,3 +492,43 @@ def test_ict_face_usd_import_render_matches_reference(addon_zip, tmp_path):
     assert ref.shape == img.shape
     d = np.abs(img - ref).max(-1)
     assert d.mean() < 0.005 and (d > 0.05).mean() < 0.01, f"mean {d.mean():.4f}, share > 0.05: {(d > 0.05).mean():.3%}"
+
+
+REGIONS_SCRIPT = FACE_PREAMBLE + r'''
+with silenced():
+    assert bpy.ops.wm.usd_import(filepath=asset) == {"FINISHED"}
+sc = bpy.context.scene
+ob = next(o for o in sc.objects if o.type == "MESH")
+for o in sc.objects:
+    o.select_set(o is ob)
+bpy.context.view_layer.objects.active = ob
+out = {"attributes": sorted(a.name for a in ob.data.attributes if not a.name.startswith("."))}
+for name in ("region", "region2"):
+    a = ob.data.attributes.get(name)
+    if a is not None:
+        v = np.zeros(len(a.data)); a.data.foreach_get("value", v)
+        out[name] = {"domain": a.domain, "values": v.tolist()}
+assert bpy.ops.ruga.preset_material(preset="skin_forehead") == {"FINISHED"}
+nt = ob.active_material.node_tree
+node = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeScript" and "region" in n.inputs)
+out["links"] = {name: [l.from_node.attribute_name, l.from_socket.identifier] for name in ("region", "region2")
+                for l in node.inputs[name].links}
+print("RESULT " + json.dumps(out))
+'''
+ICT_REGIONS = os.path.join(REPO, "tests", "data", "ict_face", "ict_face_regions.usda")
+
+
+def test_ict_face_regions_one_click(addon_zip, tmp_path):
+    """The painted skin regions (ict_face_regions.usda, tools/ruga facemask) through Blender's USD importer:
+    the primvars region and region2 arrive as point attributes with the layer's values (read here with pxr), and
+    the one-click material links each into the ruga_wrinkles input of its name through an Attribute node's Fac."""
+    from rugakit.usdmesh import read_stage
+
+    r = _run_face_script(REGIONS_SCRIPT, addon_zip, tmp_path, ICT_REGIONS)
+    assert {"region", "region2"} <= set(r["attributes"]), r["attributes"]
+    masks = read_stage(ICT_REGIONS, 1).meshes[0].masks
+    for name in ("region", "region2"):
+        assert r[name]["domain"] == "POINT", r[name]["domain"]
+        got = np.array(r[name]["values"])
+        assert got.shape == masks[name].shape and np.abs(got - masks[name]).max() < 1e-6, name
+        assert r["links"][name] == [name, "Fac"], r["links"]

@@ -10,8 +10,8 @@
 - ``fig3_stages.png``: the composition stages of the skin pattern (Fig. 3);
 - ``fig4_materials.png``: the four materials — skin, leather, rubber, gold — on the bent elbow (Fig. 4);
 - ``fig5_face.png``: the real face (ICT-FaceKit, tests/data/ict_face) neutral, surprised and smiling, without and
-  with Ruga's physical folds (forehead skin, the eye corners painted as periorbital skin through the Region
-  Mask), and its tension map (issue #16);
+  with Ruga's physical folds (forehead skin; the eye corners and the cheeks painted as periorbital and cheek
+  skin through the Region Masks of ict_face_regions.usda), and its tension map (issue #16);
 - ``fig6_folds.png``: folds over the shortening (3-40 %), today's artist skin against the physical skin_elbow
   preset, as shaded relief and a height profile across the folds.
 
@@ -41,12 +41,15 @@ SKIN_FALLBACK = {"base_color": [0.8, 0.52, 0.42], "roughness": 0.4, "subsurface_
 MATERIALS = ("skin", "leather", "rubber", "gold")
 #: The ICT face (tests/data/ict_face): a three-quarter view of the forehead and the right eye corner.
 FACE = os.path.join(os.path.dirname(SCENES_DIR), "tests", "data", "ict_face", "ict_face_expressions.usdc")
-FACE_EYE = (0.16, -0.34, 0.085)
-FACE_TARGET = (0.02, -0.07, 0.05)
+#: Its painted skin regions (tools/ruga facemask; tests/data/ict_face/README.md): eye corners, cheeks, forehead.
+FACE_REGIONS = os.path.join(os.path.dirname(FACE), "ict_face_regions.usda")
+#: A 10 cm close-up of the right eye corner (the face's +x side), the forehead above it and the cheek below:
+#: about 0.3 mm per pixel at 320 px, so the 2.6 mm crow's feet are resolved.
+FACE_EYE = (0.155, -0.30, 0.075)
+FACE_TARGET = (0.04, -0.08, 0.04)
+FACE_LENS = 70.0
 FACE_SUN = (-0.3, 0.45, -0.84)  # from above, grazing the forehead: horizontal lines catch it
 FACE_FRAMES = ((1.0, "neutral"), (7.0, "surprise"), (30.0, "smile"))
-#: eye centres in the rest pose (the mesh's eye openings: |x| 0.0205-0.0445 m, z 0.029-0.0425 m)
-FACE_EYES_XZ = (0.033, 0.036)
 
 
 def _log(msg: str) -> None:
@@ -317,35 +320,12 @@ def fig4(session: Any, out: str, w: int, h: int, spp: int) -> str:
     return path
 
 
-def face_region_mask(rest: np.ndarray) -> np.ndarray:
-    """The painted region of the face demo, from the rest pose (metres): 1 around the eyes out to the crow's
-    feet (within 26 mm of an eye centre in x-z, in front of y = -0.03), falling smoothly to 0 by 36 mm."""
-    ex, ez = FACE_EYES_XZ
-    d = np.hypot(np.abs(rest[:, 0]) - ex, rest[:, 2] - ez)
-    t = np.clip((d - 0.026) / 0.010, 0.0, 1.0)
-    return np.where(rest[:, 1] < -0.03, 1.0 - t * t * (3.0 - 2.0 * t), 0.0)
-
-
-def _paint_region(session: Any) -> None:
-    """Store face_region_mask as the point attribute ``ruga_region`` and wire it into the wrinkles' Region
-    Mask through an Attribute node (how a user wires a painted mask or primvar in Blender: README)."""
-    for ob in session.objects:
-        me = ob.data
-        rest = np.zeros(3 * len(me.vertices))
-        me.attributes[session.rest_attribute].data.foreach_get("vector", rest)
-        attr = me.attributes.get("ruga_region") or me.attributes.new("ruga_region", "FLOAT", "POINT")
-        attr.data.foreach_set("value", face_region_mask(rest.reshape(-1, 3)).astype(np.float32))
-    nt = session.material.node_tree
-    for node in list(nt.nodes):
-        if node.type == "SCRIPT" and "region" in node.inputs:
-            a = nt.nodes.new("ShaderNodeAttribute")
-            a.attribute_type = "GEOMETRY"
-            a.attribute_name = "ruga_region"
-            nt.links.new(a.outputs["Fac"], node.inputs["region"])
-
-
 def fig5_face(out: str, w: int, h: int, spp: int) -> str:
-    """The ICT face: neutral / surprise / smile, without and with the physical folds, and the tension map."""
+    """The ICT face: neutral / surprise / smile, without and with the physical folds, and the tension map.
+
+    The face is read through its painted skin regions (``FACE_REGIONS``, made by ``tools/ruga facemask``): the
+    primvars ``region`` (eye corners) and ``region2`` (cheeks) become mesh attributes that the harness wires into
+    the wrinkles' Region Mask and Region 2 Mask (wiring.bind_masks); forehead skin elsewhere."""
     from PIL import Image
 
     from .harness import Session, ShaderInterface
@@ -356,26 +336,29 @@ def fig5_face(out: str, w: int, h: int, spp: int) -> str:
     wr = ShaderInterface.load("ruga_wrinkles")
     presets = load_presets()
     params = _wrinkle_params(wr, "skin_forehead")
-    eyes = presets["skin_eyes"]["ruga_wrinkles"]
-    params.update({"region_film_thickness": wr.coerce("region_film_thickness", eyes["film_thickness"]),
-                   "region_stiffness_ratio": wr.coerce("region_stiffness_ratio", eyes["stiffness_ratio"])})
+    for prefix, preset in (("region_", "skin_eyes"), ("region2_", "skin_cheek")):
+        phys = presets[preset]["ruga_wrinkles"]
+        for key in ("film_thickness", "stiffness_ratio"):
+            params[prefix + key] = wr.coerce(prefix + key, phys[key])
+    scene = FACE_REGIONS if os.path.exists(FACE_REGIONS) else FACE
     session = Session()
-    session.load_stage(read_stage(FACE, 1.0))
+    stage = read_stage(scene, 1.0)
+    for md in stage.meshes:  # the cage-resolution head as a subdivision surface: smooth strain (its README)
+        md.subdivision = "catmullClark"
+    session.load_stage(stage)
     rows: dict[str, list[np.ndarray]] = {"without": [], "with": [], "tension": []}
     for f, name in FACE_FRAMES:
         _log(f"Fig. 5: face, {name} (frame {f:g})")
-        session.set_points(read_stage(FACE, f))
+        session.set_points(read_stage(scene, f))
         for key, layers in (("without", []), ("with", [(wr, params)])):
             session.set_beauty(layers, _material("skin_forehead"), sun_direction=FACE_SUN, sun_strength=3.0)
-            if layers:
-                _paint_region(session)
-            session.look_at(FACE_EYE, FACE_TARGET, w, h, lens=70.0)
+            session.look_at(FACE_EYE, FACE_TARGET, w, h, lens=FACE_LENS)
             tmp = os.path.join(out, f".fig5_{key}_{int(f)}.png")
             session.render_beauty(tmp, w, h, spp)
             rows[key].append(np.asarray(Image.open(tmp).convert("RGB")))
             os.unlink(tmp)
         session.set_shader(wr, {})
-        session.look_at(FACE_EYE, FACE_TARGET, w, h, lens=70.0)
+        session.look_at(FACE_EYE, FACE_TARGET, w, h, lens=FACE_LENS)
         rows["tension"].append(to_display(session.render_output("tension", w, h, 4), 2.0))
     tiles, labels = [], []
     for key, text in (("without", ""), ("with", " + Ruga"), ("tension", ": tension")):
@@ -383,7 +366,8 @@ def fig5_face(out: str, w: int, h: int, spp: int) -> str:
             tiles.append(img)
             labels.append(f"{name}{text}")
     path = os.path.join(out, "fig5_face.png")
-    save_image(contact_sheet(tiles, labels, 3, "ICT face, physical folds: forehead + eye-corner region"), path)
+    save_image(contact_sheet(tiles, labels, 3, "ICT face, physical folds: forehead, eye corners (skin_eyes), "
+                             "cheek (skin_cheek)"), path)
     return path
 
 
@@ -486,7 +470,7 @@ def run(args: argparse.Namespace) -> int:
     _log("Fig. 6: folds over the shortening")
     written.append(fig6_folds(out, 192 // k))
     if os.path.exists(FACE):
-        written.append(fig5_face(out, 240 // k, 240 // k, 8 // k))
+        written.append(fig5_face(out, 320 // k, 320 // k, 8 // k))
     else:
         _log(f"Fig. 5 skipped: {FACE} is not here")
     if args.publish:

@@ -393,3 +393,56 @@ def check_region_wavelengths_at_smile(ctx):
             if not skip:
                 assert abs(peak / lam0 - 1) < tol, f"{label} {side:+d}: peak {peak * 1e3:.2f} mm vs {lam0 * 1e3:.2f} mm"
             assert abs(rms / lam0 - 1) < 0.07, f"{label} {side:+d}: rms wavelength {rms * 1e3:.2f} mm vs {lam0 * 1e3:.2f} mm"
+
+
+def check_bump_includes_the_masks_slope(ctx):
+    """Painted ramps on a compressed plane (plane_masks.usda: region = smoothstep((x + 0.04) / 0.05), region2 =
+    smoothstep((y + 0.01) / 0.05) at the vertices, checked here): the height is w0 h0 + w1 h1 + w2 h2 of the three
+    single-material bakes with the NumPy weights (interpolated over the triangles, scaled by 1/(w1 + w2) past 1),
+    and its analytic gradient (d/ds, d/dt) matches the height's central differences where the masks vary, to
+    well under the masks' own term sum_k h_k grad w_k (NumPy), which is a sizeable part of the gradient there:
+    without that term in the bump the check fails."""
+    mesh = read_stage(os.path.join(os.path.dirname(__file__), "plane_masks.usda"), 8).meshes[0]
+    x, y = mesh.rest[:, 0], mesh.rest[:, 1]
+    ss = lambda t: np.clip(t, 0, 1) ** 2 * (3 - 2 * np.clip(t, 0, 1))
+    r1, r2 = ss((x + 0.04) / 0.05), ss((y + 0.01) / 0.05)
+    assert np.abs(mesh.masks["region"] - r1).max() < 1e-5 and np.abs(mesh.masks["region2"] - r2).max() < 1e-5
+    H = ctx.images["plane_masks.height"][..., 0].astype(np.float64)
+    n = H.shape[0]
+    tri_v, tri_st = mesh.triangles()
+    st = np.asarray(mesh.st, dtype=np.float64)[tri_st]
+    idx, near = R.rasterize_uv(st, n, n)
+    rows, cols = np.nonzero(idx >= 0)
+    t = idx[rows, cols]
+    pts = np.stack([(cols + 0.5) / n, 1 - (rows + 0.5) / n], 1)
+    a, b, c = st[t, 0], st[t, 1], st[t, 2]
+    lam = np.linalg.solve(np.stack([b - a, c - a], 2), (pts - a)[..., None])[..., 0]
+    bary = np.stack([1 - lam.sum(1), lam[:, 0], lam[:, 1]], 1)
+    w = np.zeros((3, n, n))
+    w1 = (bary * r1[tri_v[t]]).sum(1)
+    w2 = (bary * r2[tri_v[t]]).sum(1)
+    s = np.maximum(w1 + w2, 1.0)
+    w[1][rows, cols], w[2][rows, cols] = w1 / s, w2 / s
+    w[0] = 1 - w[1] - w[2]
+    hk = [ctx.images[f"plane_m{k}.height"][..., 0].astype(np.float64) for k in range(3)]
+    mix = sum(w[k] * hk[k] for k in range(3))
+    err = np.abs(H - mix)[rows, cols].max() / np.ptp(H)
+    print(f"    masked height vs the NumPy mix of the three fields: max error {err:.2g} of the range")
+    assert err < 1e-3, f"the masked height is not w0 h0 + w1 h1 + w2 h2 (error {err:.3g} of the range)"
+    # d/ds = n d/dcol, d/dt = -n d/drow (pixel centres at st = ((c + 0.5)/n, 1 - (r + 0.5)/n))
+    def dst(f):
+        gr, gc = np.gradient(f)
+        return np.stack([gc * n, -gr * n], -1)
+    fd = dst(H)
+    term = sum(hk[k][..., None] * dst(w[k]) for k in range(3))
+    g = ctx.images["plane_masks.height_gradient"][..., :2].astype(np.float64)
+    inner = np.zeros((n, n), dtype=bool)
+    inner[2:-2, 2:-2] = True
+    wgrad = np.abs(dst(w[1])).sum(-1) + np.abs(dst(w[2])).sum(-1)
+    sel = inner & (idx >= 0) & ~near & (wgrad > 0.25 * wgrad.max())
+    rms = lambda v: float(np.sqrt((v[sel] ** 2).mean()))
+    e, tm, gm = rms(g - fd), rms(term), rms(fd)
+    print(f"    where the masks vary ({sel.sum()} px): rms |analytic - central differences| {e:.3g}, the masks' term "
+          f"{tm:.3g}, the gradient {gm:.3g}")
+    assert tm > 0.05 * gm, f"the masks' term ({tm:.3g}) is too small a part of the gradient ({gm:.3g}) to test"
+    assert e < 0.2 * tm, f"analytic gradient off the height's by {e:.3g} (the masks' term is {tm:.3g})"

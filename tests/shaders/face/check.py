@@ -355,9 +355,10 @@ def _spectral_peak(px, sel, lam0):
 
 
 #: (region, side of x) whose spectrum peak is not asserted: on the +x cheek at the smile the height's spectrum
-#: peaks at ~11 mm although its analytic gradient gives the cheek's 20 mm (finite differences of the height: 10
-#: mm): the fold field and its gradient disagree there, a defect of the fold field (include/ruga/noise/folds.h,
-#: not of the masks: there the height equals an all-cheek bake's); printed, reported in docs/face.md.
+#: peaks at ~11 mm although its analytic gradient gives the cheek's 20 mm; the fold presets' long narrow-band
+#: kernel under a turning compression direction (at bandwidth 1, crest length 1 the peak is 20.6 mm): a defect
+#: of the fold field (include/ruga/noise/folds.h), not of the masks (there the height equals an all-cheek bake's);
+#: printed, reported in docs/face.md. Empty this when the fold field follows curved compression.
 PEAK_NOT_ASSERTED = {("cheek", 1)}
 
 

@@ -28,7 +28,8 @@
 void ruga_wrinkles_shade(
     point Pref, point st, string pref_space, string uv_source, string strain_model, string strain_measure,
     float rho, float omega, string response_model, float film_thickness, float stiffness_ratio, float region,
-    float region_film_thickness, float region_stiffness_ratio, float crest_length, float crease,
+    float region_film_thickness, float region_stiffness_ratio, float region2, float region2_film_thickness,
+    float region2_stiffness_ratio, float crest_length, float crease,
     float compression_threshold, float full_compression, float response_gamma, float stretch_smoothing,
     float bandwidth, int impulses, int seed, string noise_space, float uv_scale, float filter_width,
     float micro_movement, float micro_speed, float frame_time, float base_roughness, float base_height,
@@ -62,29 +63,31 @@ void ruga_wrinkles_shade(
 
     // Section 2: dynamic wrinkles. Amplitude and frequency from the strain response (artist curve, or the
     // film-on-foundation mechanics: response.h), fold fields (folds.h) faded by the footprint filter; a region
-    // mask blends two physical materials.
+    // mask or two blend up to three physical materials (response.h).
     point q = uv_space ? point(uvp[0] * uv_scale, uvp[1] * uv_scale, 0) : bind.p_rest;
     vector dir = uv_space ? d.compression_st : d.compression_dir;
     if (uv_space) {
         float l = ruga_hypot(dir[0], dir[1]);
         dir = l > 0.0 ? dir / l : vector(1, 0, 0);
     }
-    float wr = (response == RUGA_RESPONSE_PHYSICAL && isfinite(region)) ? clamp(region, 0.0, 1.0) : 0.0;
+    float w0, w1, w2;
+    ruga_region_weights(response == RUGA_RESPONSE_PHYSICAL, region, region2, w0, w1, w2);
     float h = 0.0;
     vector grad_q = vector(0);  // gradient of the wrinkle height in the noise domain
-    float fk[2], ak[2], var_k[2], hk2[2] = { 0, 0 };
+    float fk[3], ak[3], var_k[3], hk2[3] = { 0, 0, 0 };
     wrinkle_amount = 0.0;
-    for (int k = 0; k < 2; k++) {
-        float wk = k == 0 ? 1.0 - wr : wr;
+    for (int k = 0; k < 3; k++) {
+        float wk = k == 0 ? w0 : (k == 1 ? w1 : w2);
         fk[k] = 1.0; ak[k] = 1.0; var_k[k] = 0.0;
         if (wk <= 0.0)
             continue;
         float f, amp, resp, s;
         if (response == RUGA_RESPONSE_PHYSICAL) {
-            float eps_cr;
-            ruga_physical_response(k == 0 ? film_thickness : region_film_thickness,
-                                   k == 0 ? stiffness_ratio : region_stiffness_ratio, d.compression, d.stretch,
-                                   full_compression, stretch_smoothing, f, amp, resp, eps_cr);
+            float eps_cr, hf, rf;
+            ruga_region_material(k, film_thickness, stiffness_ratio, region_film_thickness, region_stiffness_ratio,
+                                 region2_film_thickness, region2_stiffness_ratio, hf, rf);
+            ruga_physical_response(hf, rf, d.compression, d.stretch, full_compression, stretch_smoothing, f, amp,
+                                   resp, eps_cr);
             s = ruga_fold_sharpness(d.compression, eps_cr / (1.0 - eps_cr), full_compression, crease);
         } else {
             f = clamp(omega, 1e-3, 1e5);
@@ -127,11 +130,12 @@ void ruga_wrinkles_shade(
     float ht = uv_space ? grad_q[1] * uv_scale : dot(grad_q, d.dPref_dt);
     float bs, bt;
     ruga_layer_st_gradient(base_height, base_gradient, base_gradient_connected, Dx(uvp), Dy(uvp), bs, bt);
-    if (wr > 0.0 && wr < 1.0) {  // the mask's own slope: d/d(s,t) of (1 - w) h0 + w h1 adds (h1 - h0) dw
-        float ws, wt;
-        ruga_st_derivatives(Dx(wr), Dy(wr), Dx(uvp), Dy(uvp), ws, wt);
-        bs += (hk2[1] - hk2[0]) * ws;
-        bt += (hk2[1] - hk2[0]) * wt;
+    if (w0 < 1.0) {  // the masks' own slope: d/d(s,t) of w0 h0 + w1 h1 + w2 h2 adds (h1 - h0) dw1 + (h2 - h0) dw2
+        float ws, wt, vs, vt;
+        ruga_st_derivatives(Dx(w1), Dy(w1), Dx(uvp), Dy(uvp), ws, wt);
+        ruga_st_derivatives(Dx(w2), Dy(w2), Dx(uvp), Dy(uvp), vs, vt);
+        bs += (hk2[1] - hk2[0]) * ws + (hk2[2] - hk2[0]) * vs;
+        bt += (hk2[1] - hk2[0]) * wt + (hk2[2] - hk2[0]) * vt;
     }
     height_gradient = vector(hs + bs, ht + bt, 0);
     if (!isfinite(height_gradient[0] + height_gradient[1]))
@@ -154,7 +158,7 @@ void ruga_wrinkles_shade(
             pT = ruga_pullback(d.dPref_ds, d.dPref_dt, dP_ds, dP_dt, T);
             pB = ruga_pullback(d.dPref_ds, d.dPref_dt, dP_ds, dP_dt, B);
         }
-        for (int k = 0; k < 2; k++) {
+        for (int k = 0; k < 3; k++) {
             if (var_k[k] > 0.0) {
                 ruga_sym2 Ck = ruga_pattern_slope_cov(var_k[k], fk[k], ak[k], dir, pT, pB);
                 C = ruga_sym2_make(C.a + Ck.a, C.b + Ck.b, C.c + Ck.c);

@@ -149,7 +149,7 @@ void ruga_wrinkles_shade(
     vector T, B;
     ruga_tangent_frame(bump_normal, dP_ds, T, B);
     ruga_sym2 C = ruga_sym2_make(0, 0, 0);
-    if (var_k[0] + var_k[1] > 0.0) {
+    if (var_k[0] + var_k[1] + var_k[2] > 0.0) {
         vector pT, pB;  // the deformed tangent frame pulled back to the noise domain
         if (uv_space) {
             pT = ruga_pullback_st(dP_ds, dP_dt, T) * uv_scale;

@@ -447,3 +447,18 @@ def check_bump_includes_the_masks_slope(ctx):
           f"{tm:.3g}, the gradient {gm:.3g}")
     assert tm > 0.05 * gm, f"the masks' term ({tm:.3g}) is too small a part of the gradient ({gm:.3g}) to test"
     assert e < 0.2 * tm, f"analytic gradient off the height's by {e:.3g} (the masks' term is {tm:.3g})"
+
+
+def check_every_region_reaches_the_roughness(ctx):
+    """The folds a pixel cannot resolve become slope variance whichever material they belong to: on the
+    compressed plane at 8 px (folds far below the pixel), region = 1 and region2 = 1 with the same material give
+    the same, non-zero slope covariance (region2's was once left out of the bump-to-roughness)."""
+    same = {"region_film_thickness": 0.0006, "region_stiffness_ratio": 60, "region2_film_thickness": 0.0006,
+            "region2_stiffness_ratio": 60}
+    for name, mask in (("far_r1", {"region": 1}), ("far_r2", {"region2": 1})):
+        ctx.bake(name, "compress_sweep", ["slope_covariance", "roughness"], res=[8, 8], frame=8,
+                 params=dict(same, **mask), args=["--preset", "skin_elbow"])
+    c1, c2 = ctx.images["far_r1.slope_covariance"], ctx.images["far_r2.slope_covariance"]
+    assert c1[..., 0].max() > 0, "no unresolved slope variance at 8 px: the check cannot tell"
+    assert np.array_equal(c1, c2), f"region2's folds reach the roughness differently (max {np.abs(c1 - c2).max():.3g})"
+    assert np.array_equal(ctx.images["far_r1.roughness"], ctx.images["far_r2.roughness"])

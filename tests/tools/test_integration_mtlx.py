@@ -136,10 +136,33 @@ def _probe_source(name, iface, genosl_dir):
             + "\n".join(c[1] for c in copy) + "\n}\n")
 
 
-@pytest.mark.parametrize("shader, outputs", [("ruga_wrinkles", ["height", "tension", "bump_normal"]),
-                                             ("ruga_microstructure", ["height", "cells"])])
-def test_genosl_function_matches_the_shader(library, tmp_path, shader, outputs):
-    """Baked on the compressed plane: the genosl function (through a probe shader) equals the .oso."""
+#: non-default inputs, distinct per parameter, so that the wrapper's positional call into <shader>_shade() is
+#: checked argument by argument (two same-typed arguments swapped would change these bakes)
+NON_DEFAULT = {
+    "ruga_wrinkles": {"response_model": "physical", "strain_measure": "euler_almansi", "film_thickness": 0.0003,
+                      "stiffness_ratio": 120.0, "region": 0.3, "region_film_thickness": 0.0004,
+                      "region_stiffness_ratio": 40.0, "region2": 0.25, "region2_film_thickness": 0.0009,
+                      "region2_stiffness_ratio": 80.0, "crest_length": 2.0, "crease": 0.3, "full_compression": 0.3,
+                      "stretch_smoothing": 3.0, "bandwidth": 0.8, "impulses": 6, "seed": 3, "filter_width": 1.5,
+                      "base_roughness": 0.4, "base_height": 0.0001},
+    "ruga_microstructure": {"metric": "manhattan", "jitter": 0.7, "sigma_t": 0.04, "furrow_profile": 0.5,
+                            "cell_octaves": 3, "cell_lacunarity": 3.0, "cell_gain": 0.5, "seed": 5,
+                            "noise_space": "uv", "uv_scale": 0.2, "distortion": 0.2, "distortion_scale": 1.3,
+                            "distortion_octaves": 2, "distortion_lacunarity": 2.5, "distortion_gain": 0.4,
+                            "tau_s": 0.3, "eps_l": -0.1, "eps_u": 0.8, "gabor_frequency": 300.0,
+                            "gabor_bandwidth": 1.2, "gabor_impulses": 6, "pore_radius": 5e-5, "pore_depth": 4e-5,
+                            "micro_amplitude": 6e-5, "wrinkle_amount": 0.4, "wrinkle_flattening": 0.3,
+                            "base_roughness": 0.25, "filter_width": 1.5},
+}
+
+
+@pytest.mark.parametrize("shader, outputs", [("ruga_wrinkles", ["height", "tension", "bump_normal", "roughness",
+                                                                 "slope_covariance"]),
+                                             ("ruga_microstructure", ["height", "cells", "roughness", "bump_normal"])])
+@pytest.mark.parametrize("inputs", ["defaults", "non_default"])
+def test_genosl_function_matches_the_shader(library, tmp_path, shader, outputs, inputs):
+    """Baked on the compressed plane: the genosl function (through a probe shader) equals the .oso, at the
+    defaults and at a set of distinct non-default inputs."""
     out, keep, _ = library
     iface = _info(shader)
     src = tmp_path / f"probe_mx_{shader}.osl"
@@ -155,8 +178,9 @@ def test_genosl_function_matches_the_shader(library, tmp_path, shader, outputs):
     session = Session(threads=2)
     session.load_stage(stage, subdivision="none")
     got, want = {}, {}
+    params = NON_DEFAULT[shader] if inputs == "non_default" else {}
     for label, path, store in (("mx", str(oso), got), ("oso", shader, want)):
-        session.set_shader(ShaderInterface.load(path), {})
+        session.set_shader(ShaderInterface.load(path), params)
         for o in outputs:
             store[o] = session.bake(o, 32, 32)
     for o in outputs:

@@ -4,20 +4,19 @@
 
 With a real ``oslinfo`` present (:mod:`rugakit.toolchain`: ``RUGA_OSLINFO``, the build's upstream OSL, or
 PATH) ``ruga info`` reads the interface from ``oslinfo -v``'s text; otherwise (or with ``--embedded``) from the
-OSL query library embedded in bpy (which :func:`query` uses by default, for the harness and generators). Both give the same records (tools/upstream_osl tests it): floats are the shader's
+OSL query library embedded in bpy (which :func:`query` uses by default, for the harness and generators). Both give the same records (tests/tools/test_upstream_osl.py tests it): floats are the shader's
 float32 values, and a default that oslinfo calls unknown (an expression such as ``Pref = P``, evaluated at
 shading time) is reported as zeros, the value oslquery stores for it.
 
 ``--json`` prints a list with one record per parameter::
 
-    {"name": "rho", "type": "float", "default": 0.002, "default_known": true, "output": false,
-     "metadata": {"label": "Amplitude", "min": 0.0, ...}}
-
-``default_known`` is false where the default is an expression the shader evaluates (``bump_normal = N``): the
-.oso marks such parameters ``%initexpr`` and oslinfo prints "Unknown default value"; ``default`` then holds zeros.
+    {"name": "rho", "type": "float", "default": 0.0003, "default_known": true, "output": false,
+     "metadata": {"label": "Amplitude (rho)", "min": 0.0, ...}}
 
 followed by nothing else, so scripts and tests can ``json.loads`` it. The shader's own metadata (``help``)
-is printed in the text form and available from :func:`query` as ``shader_metadata``.
+is printed in the text form and available from :func:`query` as ``shader_metadata``. ``default_known`` is
+false where the default is an expression the shader evaluates (``bump_normal = N``): the .oso marks such
+parameters ``%initexpr`` and oslinfo prints "Unknown default value"; ``default`` then holds zeros.
 """
 
 from __future__ import annotations

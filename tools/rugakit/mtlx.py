@@ -68,7 +68,7 @@ REST_PRIMVAR = "Pref"
 #: inputs the body function is told are connected (a trailing int argument after the inputs): the .osl passes
 #: isconnected(); genosl, which has none (a connected input is a local there), passes this expression of it: an
 #: unconnected base_gradient is the zero default, and a connected zero gradient means a flat layer below, where
-#: differentiating base_height gives the same zero
+#: differentiating base_height gives the same zero (a shading-time test: OSL cannot fold the other branch away)
 CONNECTION_FLAGS = {"base_gradient": "dot({v}, {v}) > 0.0"}
 #: output -> input it passes through when the node has no effect (MaterialX nodedef output defaultinput)
 PASS_THROUGH = {"height": "base_height", "height_gradient": "base_gradient", "roughness": "base_roughness"}
@@ -266,7 +266,7 @@ def build_library(data: dict[str, Any], out_dir: str) -> list[str]:
                 bound = p["name"] in GEOM_BINDINGS and p["metadata"].get("lockgeom", 1) == 0
                 if bound and GEOM_BINDINGS[p["name"]][1]:
                     port.setAttribute("defaultgeomprop", GEOM_BINDINGS[p["name"]][1])
-                elif _value_string(mt, p["default"]) is not None:
+                elif p.get("default_known", True) and _value_string(mt, p["default"]) is not None:
                     port.setValueString(_value_string(mt, p["default"]))
             _set_ui(port, p, mt)
         im = impls.addImplementation(f"IM_{name}_genosl")

@@ -36,7 +36,6 @@
 #define RUGA_REST___PREF 3
 #define RUGA_REST_PREF_USD 4
 #define RUGA_REST_POSITION 5
-#define RUGA_REST_NAMES "none|Pref parameter|Pref|__Pref|pref|rest_position"
 
 // uv_source values (and the uv_binding output: 0 none, then these)
 #define RUGA_UV_AUTO 0

@@ -62,7 +62,6 @@
 #define RUGA_NOISE_WORLEY_H
 
 #include "ruga/noise/hash.h"
-#include "ruga/util/enum.h"
 
 #define RUGA_METRIC_EUCLIDEAN 0
 #define RUGA_METRIC_SQUARED 1
@@ -73,12 +72,6 @@
 // Smallest Minkowski exponent accepted: the search cost grows as (3^(1/p))^3 below 1.
 #define RUGA_MINKOWSKI_MIN 0.5
 #define RUGA_MINKOWSKI_MAX 64.0
-
-// Metric id (RUGA_METRIC_*) of a name, or -1 when the name is not one of the five.
-int ruga_metric_id(string name)
-{
-    return ruga_enum_index(name, "euclidean", "squared", "manhattan", "chebyshev", "minkowski");
-}
 
 // Distance of a difference vector in a metric, over all three components (2D callers pass z = 0).
 float ruga_metric_distance(vector d, int metric, float exponent)
@@ -205,7 +198,7 @@ void ruga_worley_visit2(point q, float cx, float cy, float lo, float hi, float j
 }
 
 // f0..f3 at q (domain units: one cell per unit) in 3D, and fv[k], the difference vector from q to the k-th
-// nearest feature point (for gradients: ruga_metric_gradient). jitter in [0, 1]; metric from ruga_metric_id;
+// nearest feature point (for gradients: ruga_metric_gradient). jitter in [0, 1]; metric a RUGA_METRIC_* code;
 // exponent for Minkowski. Non-finite q gives zeros.
 void ruga_worley3(point q, float jitter, int metric, float exponent, int seed, output float f[4],
                   output vector fv[4])

@@ -135,3 +135,20 @@ def check_unknown_enum_values_are_rejected(ctx):
         assert want in text, f"no error '{want}' in the renderer's log:\n{text[-1500:]}"
         assert np.array_equal(ctx.images[f"{good}.{output}"], ctx.images[f"{bad}.{output}"]), \
             f"{shader}.{param} = Bogus does not fall back to the first option"
+
+
+def check_every_listed_option_is_accepted(ctx):
+    """Every value an enum parameter's `options` metadata lists (what a host's popup offers) is one the shader
+    accepts: no error in the renderer's log, for both shaders. Bake k sets every enum to its k-th option."""
+    from rugakit.info import query
+
+    for shader in ("ruga_wrinkles", "ruga_microstructure"):
+        enums = {p["name"]: p["metadata"]["options"].split("|") for p in query(shader)["parameters"]
+                 if not p["output"] and p["metadata"].get("widget") == "popup"}
+        assert len(enums) >= 3, f"{shader}: expected its enum parameters, found {sorted(enums)}"
+        for k in range(max(len(v) for v in enums.values())):
+            params = {n: opts[min(k, len(opts) - 1)] for n, opts in enums.items()}
+            proc = ctx.bake(f"{shader}_options{k}", "plane_uniaxial_compress", ["height"], res=[8, 8], shader=shader,
+                            params=params, args=["--verbose"])
+            text = proc.stdout + proc.stderr
+            assert "is not one of" not in text, f"{shader} rejects a listed option ({params}):\n{text[-800:]}"

@@ -9,6 +9,7 @@
 
 #include "ruga/math/sym2.h"
 #include "ruga/noise/hash.h"
+#include "ruga/util/enum.h"
 
 // A stream of random numbers for one cell: state starts at hash(cell, seed), each call advances it.
 float ruga_test_rand(output int state)
@@ -26,6 +27,12 @@ void ruga_test_generalized_eigen(ruga_sym2 A, ruga_sym2 B, output float l1, outp
     ruga_eigen(ruga_congruence(Linv, A), l1, l2, w1, w2);
     v1 = ruga_unwhiten(Linv, w1);
     v2 = ruga_unwhiten(Linv, w2);
+}
+
+// Metric code (RUGA_METRIC_*, ruga/noise/worley.h) of a name, or -1: the shaders parse it with ruga_enum.
+int ruga_test_metric_id(string name)
+{
+    return ruga_enum_index(name, "euclidean", "squared", "manhattan", "chebyshev", "minkowski");
 }
 
 #endif  // RUGA_TEST_HELPERS_H

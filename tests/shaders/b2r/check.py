@@ -15,6 +15,8 @@ from rugakit.paths import REPO_ROOT as REPO
 RUGA = os.path.join(REPO, "tools", "ruga")
 A, K = 0.0004, 8.0  # sinusoid: 0.4 mm amplitude, 8 cycles across the 0.1 m plane (12.5 mm wavelength)
 R0 = 0.3
+#: the baked-height check reads the renderer's log (--verbose) and places pixels at Cycles' bake centres
+BACKENDS = {"check_microstructure_baked_height": ["cycles"]}
 
 
 def _moments(ctx, name, height):

@@ -195,6 +195,8 @@ def test_fit_errors(tmp_path):
     one_line_error(proc, "fit", "--bound")
     proc = tool("fit", SKIN, "--preset", "velvet", "-o", out)
     one_line_error(proc, "fit", "velvet")
+    proc = tool("fit", SKIN, "--negate", "leather", "-o", out)
+    one_line_error(proc, "fit", "--negate", "leather")
     proc = tool("fit", SKIN, "-o", str(tmp_path / "no" / "f.json"))
     one_line_error(proc, "fit", "does not exist")
     bad = tmp_path / "start.json"
@@ -202,3 +204,21 @@ def test_fit_errors(tmp_path):
     proc = tool("fit", SKIN, "--start", str(bad), "-o", out)
     one_line_error(proc, "fit", "start.json", "cells")
     assert sorted(os.listdir(tmp_path)) == ["start.json"]
+
+
+def test_negated_exemplar_is_one_minus_the_image():
+    """``--negate``'s reading (control.load_exemplar): height = 1 - grey, checked against the PNG's 8-bit values
+    read by Pillow (an independent decoder), and the control group reads such a file the same way."""
+    from PIL import Image
+
+    leather = os.path.join(DATA, "leather037_roughness_512.png")
+    raw = np.asarray(Image.open(leather).convert("L"), dtype=np.float64) / 255.0
+    np.testing.assert_allclose(control.load_exemplar(leather), raw, atol=1e-6)
+    np.testing.assert_allclose(control.load_exemplar(leather, negate=True), 1.0 - raw, atol=1e-6)
+    files = [("leather", leather), ("skin", SKIN)]
+    plain = control.run_control(files, 128)
+    negated = control.run_control(files, 128, negate=[leather])
+    assert [t.get("negated", False) for t in negated["textures"]] == [True, False]
+    assert "negated" not in plain["textures"][0]
+    # LBP's sign comparisons see the polarity: the leather-to-skin distances change
+    assert plain["metrics"]["lbp"]["different_median"] != pytest.approx(negated["metrics"]["lbp"]["different_median"])

@@ -22,7 +22,7 @@ import json
 import os
 import sys
 import time
-from typing import Any
+from typing import Any, Iterable
 
 import numpy as np
 
@@ -38,6 +38,10 @@ DEFAULT_SET = (
     ("grass", "control_grass.png"),
     ("gravel", "control_gravel.png"),
 )
+#: Exemplars in tests/data whose creases are bright (roughness maps, tests/data/README.md): read as height =
+#: 1 - grey (:func:`load_exemplar`) wherever they are fitted or scored as exemplars (``ruga fit --negate``, the
+#: fitted-preset tests, the exemplar sheet). As a plain control texture (DEFAULT_SET) the file is read as is.
+CREASES_BRIGHT = ("leather037_roughness_512.png", "leather037_roughness_br_512.png")
 DEFAULT_CROP = 256
 DEFAULT_THRESHOLD = 0.9
 
@@ -78,16 +82,33 @@ def grid_crops(img: np.ndarray, size: int) -> list[np.ndarray]:
             for j in range(ny) for i in range(nx)]
 
 
+def load_exemplar(path: str, negate: bool = False) -> np.ndarray:
+    """An exemplar as a height map: the image's grey (``texstats.load_grey``), or ``1 - grey`` when ``negate``.
+
+    Negation is for maps whose creases are *bright* (a roughness or cavity map, e.g. ambientCG's Leather 037
+    roughness): read as height ~ 1 - roughness, their creases are low, as the shaders' furrows are. Several
+    compared statistics (LBP's sign comparisons, SWD's value distributions) are not polarity-blind, so a map of
+    the other polarity would be judged partly on its sign. The one place a tool turns an image into an exemplar
+    height (the control group, ``ruga fit``'s references and baselines)."""
+    from .texstats import load_grey
+
+    grey = load_grey(path)
+    return 1.0 - grey if negate else grey
+
+
 def run_control(files: list[tuple[str, str]], crop: int = DEFAULT_CROP, prep: Any = None,
                 metrics: list[Any] | None = None, threshold: float = DEFAULT_THRESHOLD,
-                progress: bool = False) -> dict[str, Any]:
-    """The control-group report (a JSON-able dict): per metric accuracy, trusted flag and distance scales."""
-    from .texstats import METRICS, Prep, features_of, load_grey
+                progress: bool = False, negate: Iterable[str] = ()) -> dict[str, Any]:
+    """The control-group report (a JSON-able dict): per metric accuracy, trusted flag and distance scales.
+    ``negate``: the files read as ``1 - grey`` (:func:`load_exemplar`)."""
+    from .texstats import METRICS, Prep, features_of
 
     prep = prep or Prep()
     metrics = metrics or list(METRICS.values())
+    negated = {os.path.abspath(p) for p in negate}
     labels, feats, textures = [], [], []
-    images = [load_grey(path) for _, path in files]  # every file is read (and checked) before any work
+    # every file is read (and checked) before any work
+    images = [load_exemplar(path, os.path.abspath(path) in negated) for _, path in files]
     for (name, path), img in zip(files, images):
         pieces = grid_crops(img, crop)
         if len(pieces) < 2:
@@ -97,7 +118,8 @@ def run_control(files: list[tuple[str, str]], crop: int = DEFAULT_CROP, prep: An
             feats.append(features_of(prep.apply(piece, f"{path} crop {k}"), metrics))
             labels.append(name)
         textures.append({"name": name, "file": os.path.relpath(path, REPO_ROOT) if path.startswith(REPO_ROOT)
-                         else path, "size": [int(img.shape[1]), int(img.shape[0])], "crops": len(pieces)})
+                         else path, "size": [int(img.shape[1]), int(img.shape[0])], "crops": len(pieces),
+                         **({"negated": True} if os.path.abspath(path) in negated else {})})
         if progress:
             print(f"ruga control: {name}: {len(pieces)} crops", file=sys.stderr, flush=True)
     labels_a = np.asarray(labels)

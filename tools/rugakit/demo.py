@@ -237,13 +237,15 @@ def exemplar_sheet(out: str, size: int = 192) -> str:
     """The fitted skin and leather presets beside the exemplars they were fitted to, at the same texel: each
     exemplar's central ``size`` px crop and the preset's ``micro_height`` baked on a flat patch of ``size`` px at
     the exemplars' 0.12 mm texel (pattern seeds 0, 1, ...), every tile preprocessed alike (the fit's high-pass of
-    8 px, standardised) and shown over +-3 standard deviations."""
+    8 px, standardised) and shown over +-3 standard deviations. The leather roughness maps are shown as the fit
+    reads them, height = 1 - roughness (creases low)."""
     from . import fit
     from .harness import Session, ShaderInterface
     from .paths import REPO_ROOT
     from .presets import load_presets
     from .sheet import contact_sheet, save_image
-    from .texstats import Prep, display, load_grey
+    from .control import CREASES_BRIGHT, load_exemplar
+    from .texstats import Prep, display
 
     prep = Prep(highpass=8.0, scale=1)
     data = os.path.join(REPO_ROOT, "tests", "data")
@@ -254,10 +256,10 @@ def exemplar_sheet(out: str, size: int = 192) -> str:
     tiles, labels = [], []
     for preset, files in (("skin", SKIN_EXEMPLARS), ("leather", LEATHER_EXEMPLARS)):
         for f in files:
-            img = load_grey(os.path.join(data, f))
+            img = load_exemplar(os.path.join(data, f), f in CREASES_BRIGHT)  # as the fit reads it
             y0, x0 = (img.shape[0] - size) // 2, (img.shape[1] - size) // 2
             tiles.append(display(prep.apply(img[y0:y0 + size, x0:x0 + size], f)))
-            labels.append(f"{os.path.splitext(f)[0].replace('_disp', '')}")
+            labels.append(f"{os.path.splitext(f)[0].replace('_disp', '')}" + (", 1 - grey" if f in CREASES_BRIGHT else ""))
         params = presets[preset]["ruga_microstructure"]
         for seed in range(len(files)):
             session.set_shader(iface, {k: iface.coerce(k, v) for k, v in {**params, "seed": seed}.items()})

@@ -202,8 +202,9 @@ class Worker:
     any number of candidates. Built lazily once per process by :func:`evaluate_task`."""
 
     def __init__(self, config: dict[str, Any]) -> None:
+        from .control import load_exemplar
         from .harness import Session, ShaderInterface
-        from .texstats import Prep, features_of, load_grey, select_metrics
+        from .texstats import Prep, features_of, select_metrics
 
         self.config = config
         if not os.path.isfile(config["shader"]) or file_digest(config["shader"]) != config["shader_sha"]:
@@ -211,7 +212,8 @@ class Worker:
         self.iface = ShaderInterface.load(config["shader"])
         self.prep = Prep(**config["prep"])
         self.metrics = select_metrics(config["metrics"])
-        self.refs = {name: features_of(self.prep.apply(load_grey(path), path), self.metrics)
+        negate = config.get("negate", [])
+        self.refs = {name: features_of(self.prep.apply(load_exemplar(path, name in negate), path), self.metrics)
                      for name, path in config["exemplars"]}
         self.session = Session(threads=config["threads"])
         self.session.load_stage(patch_stage(config["res"], config["texel"]))
@@ -386,6 +388,10 @@ def setup(args: argparse.Namespace) -> FitSetup:
 
     exemplars = exemplar_names(args.exemplars)
     imgs = [load_grey(path) for _, path in exemplars]  # check the exemplars first: a bad file fails before any work
+    negate = sorted({n.strip() for item in args.negate for n in item.split(",") if n.strip()})
+    unknown = [n for n in negate if n not in dict(exemplars)]
+    if unknown:
+        raise RugaError(f"--negate {', '.join(unknown)}: not an exemplar's name ({', '.join(n for n, _ in exemplars)})")
     if not 0.0 <= args.worst_weight <= 1.0:
         raise RugaError(f"--worst-weight {args.worst_weight}: expected 0..1")
     if args.leave_one_out and len(exemplars) < 2:
@@ -417,7 +423,8 @@ def setup(args: argparse.Namespace) -> FitSetup:
         files = control_files([p for _, p in exemplars], args.texture or args.preset, crop)
         print(f"ruga fit: control group ({len(files)} images of {len(dict(files))} textures, {crop} px crops)",
               file=sys.stderr, flush=True)
-        report = control.run_control(files, crop, prep, select_metrics(args.metrics), args.threshold)
+        report = control.run_control(files, crop, prep, select_metrics(args.metrics), args.threshold,
+                                     negate=[p for n, p in exemplars if n in negate])
     trusted = [n for n in report["trusted"] if n in [m.name for m in select_metrics(args.metrics)]]
     if not trusted:
         raise RugaError("the control group trusts none of the metrics: nothing to fit against")
@@ -440,6 +447,7 @@ def setup(args: argparse.Namespace) -> FitSetup:
         "metrics": trusted,
         "pattern_seeds": seeds,
         "threads": max(1, (os.cpu_count() or 1) // workers),
+        **({"negate": negate} if negate else {}),  # absent when empty: logs from before the flag stay valid
     }
     return FitSetup(exemplars, snapshot, iface, base, preset_params, presets[args.preset], args.preset, dims,
                     config, control_scales(report, trusted), report, [n for n, _ in exemplars], args.worst_weight)
@@ -653,11 +661,14 @@ def score_baselines(exemplars: list[tuple[str, str]] | list[list[str]], config: 
     """Each baseline family's best variant (lowest loss) against each exemplar, chosen per exemplar (each at its
     best scale for that exemplar): {exemplar: {family: {"variant", "loss", "values"}}}. ``config`` gives the
     bake size, texel, preprocessing and metrics (a fit's configuration)."""
-    from .texstats import Prep, compare_features, features_of, load_grey, select_metrics
+    from .control import load_exemplar
+    from .texstats import Prep, compare_features, features_of, select_metrics
 
     prep = Prep(**config["prep"])
     metrics = select_metrics(config["metrics"])
-    refs = {name: features_of(prep.apply(load_grey(path), path), metrics) for name, path in exemplars}
+    negate = config.get("negate", [])
+    refs = {name: features_of(prep.apply(load_exemplar(path, name in negate), path), metrics)
+            for name, path in exemplars}
     best: dict[str, dict[str, dict[str, Any]]] = {name: {} for name in refs}
     for family, variant, img in baseline_images(config["res"], config["texel"]):
         feats = features_of(prep.apply(img, f"{family} {variant}"), metrics)
@@ -680,6 +691,9 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
                    help="the exemplar height maps (PNG, EXR, ...), one texture at one texel size; NAME defaults to the stem")
     p.add_argument("--texture", default=None,
                    help="the exemplars' texture name in the control group (default: the preset's name)")
+    p.add_argument("--negate", action="append", default=[], metavar="NAME[,NAME]",
+                   help="read these exemplars as height = 1 - grey: maps whose creases are bright (a roughness or "
+                        "cavity map; the shaders' furrows are low)")
     p.add_argument("--worst-weight", type=float, default=DEFAULT_WORST_WEIGHT,
                    help=f"objective = (1 - w) mean + w worst of the exemplars' losses (default {DEFAULT_WORST_WEIGHT:g})")
     p.add_argument("--leave-one-out", action="store_true",

@@ -6,8 +6,10 @@ skin they never saw (issue #15).
 Everything is scored here, now, by baking the presets (``shaders/presets.json``, and the leave-one-out folds'
 parameters committed in ``tests/data/fit/skin_fit.json``) on a pattern seed no fit baked, against the exemplars
 in ``tests/data``, on the metrics the control group trusts over the whole set (the skin exemplars as one
-texture). The baselines (fBm, Voronoi F1, isotropic Gabor noise) are generated here too, each family at its best
-scale for each exemplar. Nothing scored is read back from a file: the committed file holds only parameters.
+texture; the leather roughness maps read as height = 1 - roughness, ``ruga fit --negate``). The baselines (fBm,
+Voronoi F1, isotropic Gabor noise) are generated here too, each family at its best scale for each exemplar. Every
+loss is the mean over three pattern seeds no fit baked. Nothing scored is read back from a file: the committed file
+holds only parameters.
 """
 
 from __future__ import annotations
@@ -27,11 +29,11 @@ DATA = os.path.join(REPO_ROOT, "tests", "data")
 SKINS = {n: os.path.join(DATA, f) for n, f in (
     ("forehead", "skin_forehead_disp_512.png"), ("scalp_left", "skin_scalp_left_384.png"),
     ("scalp_right", "skin_scalp_right_384.png"), ("jaw_left", "skin_jaw_left_384.png"), ("chin", "skin_chin_384.png"))}
-LEATHERS = {n: os.path.join(DATA, f) for n, f in (
-    ("leather_tl", "leather037_roughness_512.png"), ("leather_br", "leather037_roughness_br_512.png"))}
+LEATHERS = {n: os.path.join(DATA, f) for n, f in zip(("leather_tl", "leather_br"), control.CREASES_BRIGHT)}
 RECORD = os.path.join(DATA, "fit", "skin_fit.json")
-RES = 128  # bakes of 128 px at the scans' 0.12 mm texel, as the fit baked them
-HELD_OUT_SEED = 5  # the fits baked seed 0 only
+RES = 256  # bakes of 256 px (31 mm) at the scans' 0.12 mm texel, as the fits baked them
+CROP = 192  # the control group's crops, as the fits chose them (half the smallest exemplar's side)
+HELD_OUT_SEEDS = [5, 6, 7]  # the fits baked seeds 0 and 1; each loss here is the mean over these three
 BASELINES = ("fbm", "voronoi_f1", "gabor_iso")
 
 
@@ -44,17 +46,18 @@ def scoring(tmp_path_factory):
     files = control.default_files()
     for texture, group in (("skin", SKINS), ("leather", LEATHERS)):
         files += [(texture, p) for p in group.values() if all(p != q for _, q in files)]
-    report = control.run_control(files, RES)
+    report = control.run_control(files, CROP, negate=LEATHERS.values())
     scales = fit.control_scales(report)
     exemplars = [[n, p] for n, p in {**SKINS, **LEATHERS}.items()]
     config = {"exemplars": exemplars, "shader": shader, "shader_sha": fit.file_digest(shader),
               "output": "micro_height", "res": RES, "texel": fit.DEFAULT_TEXEL, "prep": {"highpass": 8.0, "scale": 2},
-              "metrics": report["trusted"], "pattern_seeds": [HELD_OUT_SEED], "threads": 2}
+              "metrics": report["trusted"], "pattern_seeds": HELD_OUT_SEEDS, "threads": 2,
+              "negate": list(LEATHERS)}
     worker = fit.Worker(config)
     baselines = fit.score_baselines(exemplars, config, scales)
 
-    def losses(params: dict, seed: int = HELD_OUT_SEED) -> dict[str, float]:
-        return fit.exemplar_losses(worker.evaluate(params, [seed]), scales)
+    def losses(params: dict, seeds: list[int] = HELD_OUT_SEEDS) -> dict[str, float]:
+        return fit.exemplar_losses(worker.evaluate(params, seeds), scales)
 
     print(f"trusted: {', '.join(report['trusted'])}")
     return {"losses": losses, "baselines": baselines, "report": report, "worker": worker, "config": config}
@@ -73,8 +76,10 @@ def test_trusted_metrics_over_the_whole_set(scoring):
     assert len(rep["trusted"]) >= 2, rep["trusted"]
 
 
-NOT_YET = ("issue #15's proof does not hold for this fit (14 generations of 8, 2 pattern seeds, 128 px): "
-           "docs/evaluation.md, 'Fitted presets', has the tables; strict, so it fails once it passes")
+NOT_YET = ("issue #15's leave-one-out proof does not hold for this fit (20 generations of 10, pattern seeds 0 and 1, "
+           "256 px): on unseen seeds the folds that did not see the forehead or the left scalp lose to Voronoi F1 there "
+           "(0.96 vs 0.74, 0.74 vs 0.51; the three others win); docs/evaluation.md, 'Fitted presets', has the tables; "
+           "strict, so it fails once it passes")
 
 
 @pytest.mark.xfail(strict=True, reason=NOT_YET)
@@ -125,9 +130,9 @@ HAND_TUNED = {"cell_density": 2500, "jitter": 1.0, "sigma_t": 0.05, "furrow_prof
               "pore_depth": 4e-05}
 
 
-@pytest.mark.xfail(strict=True, reason=NOT_YET)
 def test_shipped_skin_preset_beats_every_baseline(scoring):
-    """The shipped preset (presets.json, the shaders' defaults) on every skin exemplar, on an unseen seed."""
+    """The shipped preset (presets.json, the shaders' defaults; it saw all five regions, on other seeds) beats every
+    baseline family, each at its best scale for that exemplar, on every skin exemplar, on unseen seeds."""
     losses = scoring["losses"](load_presets()["skin"]["ruga_microstructure"])
     rows = {"skin preset": losses, **{fam: {n: scoring["baselines"][n][fam]["loss"] for n in SKINS} for fam in BASELINES}}
     print(_table(rows, list(SKINS)))
@@ -153,13 +158,13 @@ def test_shipped_skin_preset_is_the_committed_fit():
 
 
 def test_literature_octave_leaves_the_scan_scale_unchanged(scoring):
-    """The octave below the scan's resolution changes the losses at the scan's texel by less than another
-    pattern seed does (the objective's own noise)."""
+    """The octave below the scan's resolution changes the losses at the scan's texel by less than three other
+    pattern seeds do (the objective's own noise)."""
     shipped = load_presets()["skin"]["ruga_microstructure"]
     with_octave = scoring["losses"](shipped)
     without = scoring["losses"]({**shipped, "cell_octaves": 1})
-    other_seed = scoring["losses"](shipped, HELD_OUT_SEED + 1)
-    print(_table({"shipped": with_octave, "without the fine octave": without, "shipped, seed 6": other_seed},
+    other_seed = scoring["losses"](shipped, [s + len(HELD_OUT_SEEDS) for s in HELD_OUT_SEEDS])
+    print(_table({"shipped": with_octave, "without the fine octave": without, "shipped, seeds 8-10": other_seed},
                  list(SKINS)))
     change = np.mean([abs(with_octave[n] - without[n]) for n in SKINS])
     noise = np.mean([abs(with_octave[n] - other_seed[n]) for n in SKINS])
@@ -183,6 +188,5 @@ def test_leather_preset_is_nearer_to_leather_than_to_skin(cross):
     assert cross["leather"]["to leather"] < cross["leather"]["to skin"]
 
 
-@pytest.mark.xfail(strict=True, reason=NOT_YET)
 def test_skin_preset_is_nearer_to_skin_than_to_leather(cross):
     assert cross["skin"]["to skin"] < cross["skin"]["to leather"]

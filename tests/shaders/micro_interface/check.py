@@ -82,7 +82,8 @@ def check_layering(ctx):
     h, m, c = _img(ctx, "default.height"), _img(ctx, "default.micro_height"), _img(ctx, "default.cells")
     assert np.abs(h - (0.001 + m)).max() < 1e-9, "height is not base_height + micro_height"
     assert c.min() >= 0 and c.max() <= 1 + 1e-6, "cells (eta) outside [0, 1]"
-    assert m.max() <= 1e-12 and m.min() >= -(A + pd) - 1e-9, "micro_height outside [-(A + pore depth), 0]"
+    # cells may exceed 1 by float32 rounding (1 + 1.2e-7 with the fitted defaults), so micro_height by A times that
+    assert m.max() <= A * 1e-6 and m.min() >= -(A + pd) - 1e-9, "micro_height outside [-(A + pore depth), 0]"
     assert c.max() > 0.95 and c.min() < 0.05, "no plateaus or no furrows at the default scale"
     # without pores the layer is exactly A (eta - 1)
     m0, c0 = _img(ctx, "nopores.micro_height"), _img(ctx, "nopores.cells")

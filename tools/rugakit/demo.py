@@ -259,7 +259,8 @@ def exemplar_sheet(out: str, size: int = 192) -> str:
             img = load_exemplar(os.path.join(data, f), f in CREASES_BRIGHT)  # as the fit reads it
             y0, x0 = (img.shape[0] - size) // 2, (img.shape[1] - size) // 2
             tiles.append(display(prep.apply(img[y0:y0 + size, x0:x0 + size], f)))
-            labels.append(f"{os.path.splitext(f)[0].replace('_disp', '')}" + (", 1 - grey" if f in CREASES_BRIGHT else ""))
+            stem = os.path.splitext(f)[0].replace("_disp", "")
+            labels.append(f"{stem.replace('_roughness', '')}, negated" if f in CREASES_BRIGHT else stem)
         params = presets[preset]["ruga_microstructure"]
         for seed in range(len(files)):
             session.set_shader(iface, {k: iface.coerce(k, v) for k, v in {**params, "seed": seed}.items()})

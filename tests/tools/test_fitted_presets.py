@@ -4,8 +4,8 @@
 skin they never saw (issue #15).
 
 Everything is scored here, now, by baking the presets (``shaders/presets.json``, and the leave-one-out folds'
-parameters committed in ``tests/data/fit/skin_fit.json``) on a pattern seed no fit baked, against the exemplars
-in ``tests/data``, on the metrics the control group trusts over the whole set (the skin exemplars as one
+parameters committed in ``data/fit/skin_fit.json``) on a pattern seed no fit baked, against the exemplars
+in ``data``, on the metrics the control group trusts over the whole set (the skin exemplars as one
 texture; the leather roughness maps read as height = 1 - roughness, ``ruga fit --negate``). The baselines (fBm,
 Voronoi F1, isotropic Gabor noise) are generated here too, each family at its best scale for each exemplar. Every
 loss is the mean over three pattern seeds no fit baked. Nothing scored is read back from a file: the committed file
@@ -25,7 +25,7 @@ from rugakit import control, fit
 from rugakit.paths import REPO_ROOT, resolve_shader
 from rugakit.presets import load_presets
 
-DATA = os.path.join(REPO_ROOT, "tests", "data")
+DATA = os.path.join(REPO_ROOT, "data")
 SKINS = {n: os.path.join(DATA, f) for n, f in (
     ("forehead", "skin_forehead_disp_512.png"), ("scalp_left", "skin_scalp_left_384.png"),
     ("scalp_right", "skin_scalp_right_384.png"), ("jaw_left", "skin_jaw_left_384.png"), ("chin", "skin_chin_384.png"))}

@@ -357,7 +357,7 @@ def test_install_operators_and_render(addon_zip, tmp_path):
 
 
 # ----------------------------------------------------------------------------- a real asset: the ICT-FaceKit head
-ICT_FACE = os.path.join(REPO, "tests", "data", "ict_face", "ict_face_expressions.usdc")
+ICT_FACE = os.path.join(REPO, "data", "ict_face", "ict_face_expressions.usdc")
 
 #: The start of the face scripts: bpy's site, an empty scene, the add-on installed from argv[1]; then
 #: work = argv[2], asset = argv[3]. MESH_HELPER / small_renderer are pasted in where "# MESH_HELPER" stands.
@@ -436,7 +436,7 @@ def _run_face_script(script_text: str, addon_zip: str, tmp_path, asset: str = IC
 
 def test_ict_face_one_click(addon_zip, tmp_path):
     """The one-click skin material on a real scanned head (ICT-FaceKit, MIT): the raised brows fold the forehead
-    into horizontal lines that the neutral face does not have. Uses tests/data/ict_face/ (provenance and licence
+    into horizontal lines that the neutral face does not have. Uses data/ict_face/ (provenance and licence
     in its README)."""
     r = _run_face_script(FACE_SCRIPT, addon_zip, tmp_path)
     assert r["rest_attr"] == ["Pref"]
@@ -515,7 +515,7 @@ out["links"] = {name: [l.from_node.attribute_name, l.from_socket.identifier] for
                 for l in node.inputs[name].links}
 print("RESULT " + json.dumps(out))
 '''
-ICT_REGIONS = os.path.join(REPO, "tests", "data", "ict_face", "ict_face_regions.usda")
+ICT_REGIONS = os.path.join(REPO, "data", "ict_face", "ict_face_regions.usda")
 
 
 def test_ict_face_regions_one_click(addon_zip, tmp_path):

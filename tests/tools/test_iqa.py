@@ -16,7 +16,7 @@ import pytest
 from clihelp import REPO, ruga
 from rugakit import texstats as ts
 
-DATA = os.path.join(REPO, "tests", "data")
+DATA = os.path.join(REPO, "data")
 SKIN = os.path.join(DATA, "skin_forehead_disp_512.png")
 GRASS = os.path.join(DATA, "control_grass.png")
 

@@ -10,8 +10,8 @@ averaged over the textures (a texture given as several images counts once); a me
 trusted when its accuracy reaches the threshold (0.9 by default). Every crop goes through the same
 preprocessing as the images ``ruga iqa`` and ``ruga fit`` compare, on its own.
 
-The default control set is the repository's copies of the real exemplars (tests/data: the skin scan, leather,
-and scikit-image's brick, grass and gravel; provenance in tests/data/README.md). ``ruga iqa --control`` runs
+The default control set is the repository's copies of the real exemplars (data: the skin scan, leather,
+and scikit-image's brick, grass and gravel; provenance in data/README.md). ``ruga iqa --control`` runs
 the same report.
 """
 
@@ -27,9 +27,9 @@ from typing import Any, Iterable
 import numpy as np
 
 from .errors import RugaError
-from .paths import REPO_ROOT
+from .paths import DATA_DIR, REPO_ROOT
 
-DEFAULT_DIR = os.path.join(REPO_ROOT, "tests", "data")
+DEFAULT_DIR = DATA_DIR
 #: (texture, file in DEFAULT_DIR)
 DEFAULT_SET = (
     ("skin", "skin_forehead_disp_512.png"),
@@ -38,7 +38,7 @@ DEFAULT_SET = (
     ("grass", "control_grass.png"),
     ("gravel", "control_gravel.png"),
 )
-#: Exemplars in tests/data whose creases are bright (roughness maps, tests/data/README.md): read as height =
+#: Exemplars in data whose creases are bright (roughness maps, data/README.md): read as height =
 #: 1 - grey (:func:`load_exemplar`) wherever they are fitted or scored as exemplars (``ruga fit --negate``, the
 #: fitted-preset tests, the exemplar sheet). As a plain control texture (DEFAULT_SET) the file is read as is.
 CREASES_BRIGHT = ("leather037_roughness_512.png", "leather037_roughness_br_512.png")
@@ -215,7 +215,7 @@ def add_arguments(p: argparse.ArgumentParser, files: bool = True, crop: bool = T
     """The control group's options (shared with ``ruga iqa --control`` and ``ruga fit``)."""
     if files:
         p.add_argument("files", nargs="*", metavar="[NAME=]IMAGE",
-                       help="control textures (default: the exemplar copies in tests/data)")
+                       help="control textures (default: the exemplar copies in data/)")
     if crop:
         p.add_argument("--crop", type=int, default=DEFAULT_CROP,
                        help=f"control-group crop size in input pixels (default {DEFAULT_CROP})")

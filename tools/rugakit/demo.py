@@ -9,7 +9,7 @@
 - ``fig2_layers.png``: close-up of the mesostructure (dynamic wrinkles) with the microstructure layered on (Fig. 2);
 - ``fig3_stages.png``: the composition stages of the skin pattern (Fig. 3);
 - ``fig4_materials.png``: the four materials — skin, leather, rubber, gold — on the bent elbow (Fig. 4);
-- ``fig5_face.png``: the real face (ICT-FaceKit, tests/data/ict_face) neutral, surprised and smiling, without and
+- ``fig5_face.png``: the real face (ICT-FaceKit, data/ict_face) neutral, surprised and smiling, without and
   with Ruga's physical folds (forehead skin; the eye corners and the cheeks painted as periorbital and cheek
   skin through the Region Masks of ict_face_regions.usda), and its tension map (issue #16);
 - ``fig6_folds.png``: folds over the shortening (3-40 %), today's artist skin against the physical skin_elbow
@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from .errors import RugaError
-from .paths import SCENES_DIR
+from .paths import DATA_DIR, SCENES_DIR
 
 #: A view of the inside of the elbow's bend (the compressed side faces the arc's centre, +x).
 ELBOW_EYE = (0.17, -0.08, 0.03)
@@ -39,9 +39,9 @@ ELBOW_SUN = (0.0, 0.5, -0.85)  # travelling down the arm's axis: the folds' cres
 SKIN_FALLBACK = {"base_color": [0.8, 0.52, 0.42], "roughness": 0.4, "subsurface_weight": 0.15,
                  "subsurface_radius": [1.0, 0.35, 0.2], "subsurface_scale": 0.002}
 MATERIALS = ("skin", "leather", "rubber", "gold")
-#: The ICT face (tests/data/ict_face): a three-quarter view of the forehead and the right eye corner.
-FACE = os.path.join(os.path.dirname(SCENES_DIR), "tests", "data", "ict_face", "ict_face_expressions.usdc")
-#: Its painted skin regions (tools/ruga facemask; tests/data/ict_face/README.md): eye corners, cheeks, forehead.
+#: The ICT face (data/ict_face): a three-quarter view of the forehead and the right eye corner.
+FACE = os.path.join(DATA_DIR, "ict_face", "ict_face_expressions.usdc")
+#: Its painted skin regions (tools/ruga facemask; data/ict_face/README.md): eye corners, cheeks, forehead.
 FACE_REGIONS = os.path.join(os.path.dirname(FACE), "ict_face_regions.usda")
 #: A 10 cm close-up of the right eye corner (the face's +x side), the forehead above it and the cheek below:
 #: about 0.3 mm per pixel at 320 px, so the 2.6 mm crow's feet are resolved.
@@ -229,11 +229,11 @@ def fig3(out: str, res: int) -> str:
     return path
 
 
-#: The exemplars the skin and leather presets were fitted to (tests/data; provenance in its README).
+#: The exemplars the skin and leather presets were fitted to (data/; provenance in its README).
 SKIN_EXEMPLARS = ("skin_forehead_disp_512.png", "skin_scalp_left_384.png", "skin_scalp_right_384.png",
                   "skin_jaw_left_384.png", "skin_chin_384.png")
 LEATHER_EXEMPLARS = ("leather037_roughness_512.png", "leather037_roughness_br_512.png")
-EXEMPLAR_TEXEL = 0.12e-3  # metres per pixel of the scans (an estimate, tests/data/README.md)
+EXEMPLAR_TEXEL = 0.12e-3  # metres per pixel of the scans (an estimate, data/README.md)
 
 
 def exemplar_sheet(out: str, size: int = 192) -> str:
@@ -244,14 +244,13 @@ def exemplar_sheet(out: str, size: int = 192) -> str:
     reads them, height = 1 - roughness (creases low)."""
     from . import fit
     from .harness import Session, ShaderInterface
-    from .paths import REPO_ROOT
     from .presets import load_presets
     from .sheet import contact_sheet, save_image
     from .control import CREASES_BRIGHT, load_exemplar
     from .texstats import Prep, display
 
     prep = Prep(highpass=8.0, scale=1)
-    data = os.path.join(REPO_ROOT, "tests", "data")
+    data = DATA_DIR
     session = Session()
     session.load_stage(fit.patch_stage(size, EXEMPLAR_TEXEL))
     iface = ShaderInterface.load("ruga_microstructure")
@@ -283,13 +282,12 @@ def _scan_beside_preset(res: int) -> list[np.ndarray]:
     patch at the scan's texel (83 px of 0.12 mm), both high-passed and standardised alike, shown at ``res`` px."""
     from . import fit
     from .harness import Session, ShaderInterface
-    from .paths import REPO_ROOT
     from .presets import load_presets
     from .texstats import Prep, display, load_grey
 
     n = int(round(0.01 / EXEMPLAR_TEXEL))
     prep = Prep(highpass=8.0, scale=1)
-    scan = load_grey(os.path.join(REPO_ROOT, "tests", "data", SKIN_EXEMPLARS[0]))
+    scan = load_grey(os.path.join(DATA_DIR, SKIN_EXEMPLARS[0]))
     y0, x0 = (scan.shape[0] - n) // 2, (scan.shape[1] - n) // 2
     session = Session()
     session.load_stage(fit.patch_stage(n, EXEMPLAR_TEXEL))

@@ -180,7 +180,7 @@ def write_texture(path: str, rgb: np.ndarray) -> None:
 
 def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.description = __doc__.splitlines()[0].split(": ", 1)[1]
-    p.add_argument("face", help="USD file of the face (one mesh with a rest pose), e.g. tests/data/ict_face/ict_face_expressions.usdc")
+    p.add_argument("face", help="USD file of the face (one mesh with a rest pose), e.g. data/ict_face/ict_face_expressions.usdc")
     p.add_argument("-o", "--output", help="USD layer to write (sublayers the face, adds primvars region, region2)")
     p.add_argument("--texture", metavar="PATTERN", help="RGB texture per UDIM tile, PATTERN with <UDIM> (R region, "
                    "G region2, B the rest)")

@@ -15,7 +15,7 @@ default all cores) holds one renderer session and bakes many candidates. Every e
 log (``--log``); re-running with the same log replays the search without re-evaluating anything it holds. The
 best parameters are written as a presets.json entry (``-o``). Example::
 
-    tools/ruga fit tests/data/skin_*.png --preset skin --generations 40 --leave-one-out -o fitted.json
+    tools/ruga fit data/skin_*.png --preset skin --generations 40 --leave-one-out -o fitted.json
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ is a *loss* (0 perfect, lower better) or an *index* (1 perfect, higher better). 
 (``--json``) and a candidates x metrics heatmap (``--heatmap``). ``--trusted REPORT`` marks the metrics the
 control group did not trust; ``--control`` runs the control group itself (see ``ruga control``). Example::
 
-    tools/ruga iqa tests/data/skin_forehead_disp_512.png fitted.exr preset.exr --heatmap iqa.png --json iqa.json
+    tools/ruga iqa data/skin_forehead_disp_512.png fitted.exr preset.exr --heatmap iqa.png --json iqa.json
 """
 
 from __future__ import annotations

@@ -16,6 +16,8 @@ from .errors import RugaError
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SHADER_SOURCE_DIR = os.path.join(REPO_ROOT, "shaders")
 INCLUDE_DIR = os.path.join(REPO_ROOT, "include")
+#: the real exemplars, the ICT face and the fit records the tools and the demo use (data/README.md)
+DATA_DIR = os.path.join(REPO_ROOT, "data")
 SCENES_DIR = os.path.join(REPO_ROOT, "scenes")
 
 

@@ -6,7 +6,7 @@ The parts, each used by several tools (nothing here is written twice):
 
 - :func:`load_grey`: any image OpenImageIO reads (PNG, EXR, TIFF, ...) as one float64 channel, with one-line
   errors naming the file and the cause;
-- :class:`Prep`: the preprocessing the exemplars need (tests/data/README.md, docs/evaluation.md):
+- :class:`Prep`: the preprocessing the exemplars need (data/README.md, docs/evaluation.md):
   high-pass (the scans carry strong low-frequency curvature), compare at the 2 px scale and coarser (8-bit JPEG
   noise and blocking live at 1 px), normalise the band's energy (the absolute height scale is unknown);
 - :data:`METRICS`: the metric battery. Each :class:`Metric` says whether it is a *loss* (0 is perfect, lower

@@ -19,7 +19,7 @@ from rugakit import reference as R
 from rugakit.usdmesh import read_stage
 from rugakit.paths import REPO_ROOT as REPO
 
-FACE = os.path.join(REPO, "tests", "data", "ict_face", "ict_face_expressions.usdc")
+FACE = os.path.join(REPO, "data", "ict_face", "ict_face_expressions.usdc")
 #: (x range as |x|, y max, z range) of the regions in the rest pose
 FOREHEAD = ((0.0, 0.045), -0.075, (0.060, 0.095))
 CROWS_FEET = ((0.047, 0.062), -0.045, (0.022, 0.050))
@@ -171,9 +171,9 @@ def check_folds_run_across_the_local_compression(ctx):
 
 
 # ---------------------------------------------------------------------------------------------------------
-# Issue #16: three painted skin regions (tests/data/ict_face/ict_face_regions.usda, tools/ruga facemask)
+# Issue #16: three painted skin regions (data/ict_face/ict_face_regions.usda, tools/ruga facemask)
 
-REGIONS = os.path.join(REPO, "tests", "data", "ict_face", "ict_face_regions.usda")
+REGIONS = os.path.join(REPO, "data", "ict_face", "ict_face_regions.usda")
 #: the region shapes as the docs state them (docs/face.md), in eye widths W, written out here independently
 EYE_DX, EYE_AX, EYE_AZ = 0.3, 1.05, 0.75
 CHEEK_DX, CHEEK_DZ, CHEEK_AX, CHEEK_AZ = 0.6, -1.75, 1.35, 1.15
@@ -253,7 +253,7 @@ def check_mask_tool_matches_numpy(ctx):
     tri_v, tri_st = mesh.triangles()
     for tile in (1001, 1002):
         img = np.asarray(Image.open(os.path.join(out, f"regions.{tile}.png")), dtype=np.float64) / 255.0
-        committed = np.asarray(Image.open(os.path.join(REPO, "tests", "data", "ict_face", f"ict_face_regions.{tile}.png")),
+        committed = np.asarray(Image.open(os.path.join(REPO, "data", "ict_face", f"ict_face_regions.{tile}.png")),
                                dtype=np.float64) / 255.0
         assert np.array_equal(img, committed), f"tile {tile}: the committed texture is not the tool's output"
         st = np.asarray(mesh.st, dtype=np.float64)[tri_st] - [(tile - 1001) % 10, 0]

@@ -69,10 +69,13 @@ def _compile_probes(out: str) -> dict[str, str]:
 class Bench:
     """One Cycles session; each setup is a material whose Emission is driven by the pattern under test."""
 
-    def __init__(self, res: int, spp: int, repeats: int, threads: int) -> None:
+    def __init__(self, res: int, spp: int, repeats: int, threads: int, clock: str = "wall") -> None:
         from .harness import Session, ShaderInterface
 
         self.res, self.spp, self.repeats = res, spp, repeats
+        #: "wall": elapsed time; "cpu": this process's CPU time (Cycles renders on threads of this process), which
+        #: on a machine shared with other jobs counts only the cycles the render got, not the time it waited
+        self.clock = time.process_time if clock == "cpu" else time.perf_counter
         self.session = Session(threads=threads)
         self.iface = {n: ShaderInterface.load(n) for n in ("ruga_wrinkles", "ruga_microstructure")}
         self.probes = _compile_probes(os.path.join(build_dir(), "bench"))
@@ -191,10 +194,10 @@ class Bench:
         sc.cycles.samples = self.spp
         sc.cycles.use_denoising = False
         sc.render.resolution_x = sc.render.resolution_y = self.res
-        t = time.perf_counter()
+        t = self.clock()
         with silenced():
             self.session.bpy.ops.render.render(write_still=False)
-        return time.perf_counter() - t
+        return self.clock() - t
 
     def measure(self, names: list[str]) -> dict[str, dict[str, float]]:
         setups = self.setups()
@@ -416,6 +419,10 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--json", dest="json_out", help="write the record as JSON")
     p.add_argument("--png", help="write a bar chart")
     p.add_argument("--skip-displacement", action="store_true", help="skip the bump vs displacement comparison")
+    p.add_argument("--skip-growth", action="store_true", help="skip the cost growth tables (impulses, octaves, resolution)")
+    p.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                   help="time renders by elapsed time (wall, default) or by this process's CPU time (cpu: steadier on a "
+                        "machine shared with other jobs; the render threads are this process's)")
     return p
 
 
@@ -423,13 +430,14 @@ def run(args: argparse.Namespace) -> int:
     res, spp = (256, 4) if args.quick else (1024, 16)
     repeats = args.repeats or (2 if args.quick else 3)
     t0 = time.time()
-    bench = Bench(res, spp, repeats, args.threads)
+    bench = Bench(res, spp, repeats, args.threads, args.clock)
     import bpy
 
     names = ["constant_svm", "constant_osl", "ruga_wrinkles", "ruga_folds", "ruga_microstructure", "network",
              "network_folds", "osl_gabor", "worley4", "blender_gabor", "blender_voronoi_f1", "blender_noise_fbm4"]
     record: dict[str, Any] = {
-        "settings": {"res": res, "spp": spp, "repeats": repeats, "threads": bench.session.scene.render.threads},
+        "settings": {"res": res, "spp": spp, "repeats": repeats, "threads": bench.session.scene.render.threads,
+                     "clock": args.clock},
         "machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
                     "cpus": os.cpu_count(), "python": platform.python_version(),
                     "blender": bpy.app.version_string, "osl": _osl_version()},
@@ -448,10 +456,11 @@ def run(args: argparse.Namespace) -> int:
         record["face"] = bench.measure(["constant_svm", "constant_osl", "ruga_wrinkles", "ruga_folds", "network",
                                         "network_folds", "blender_gabor"])
     bench.use_scene(PLANE, None, "plane")
-    _log("growth")
-    record["growth"] = _growth(bench)
-    record["growth"].append({"shader": "network", "param": "resolution", "value": res,  # from the plane table
-                             "ns_per_sample": record["plane"]["network"]["ns_per_sample_min"]})
+    if not args.skip_growth:
+        _log("growth")
+        record["growth"] = _growth(bench)
+        record["growth"].append({"shader": "network", "param": "resolution", "value": res,  # from the plane table
+                                 "ns_per_sample": record["plane"]["network"]["ns_per_sample_min"]})
     if not args.skip_displacement:
         _log("bump + b2r vs displacement")
         record["displacement"] = _displacement(bench, 256 if args.quick else 512, 4 if args.quick else 16)
@@ -477,7 +486,7 @@ def run(args: argparse.Namespace) -> int:
         "wrinkles_vs_osl_gabor <= 1.15": ratios["wrinkles_vs_osl_gabor"] <= 1.15,
         "wrinkles_vs_blender_gabor <= 0.5": ratios["wrinkles_vs_blender_gabor"] <= 0.5,
         "microstructure_vs_blender_gabor <= 0.75": ratios["microstructure_vs_blender_gabor"] <= 0.75,
-        "network_vs_blender_gabor <= 1.0": ratios["network_vs_blender_gabor"] <= 1.0,
+        "network_vs_blender_gabor <= 0.8": ratios["network_vs_blender_gabor"] <= 0.8,  # issues #15, #16
         "folds_vs_osl_gabor <= 1.15": ratios["folds_vs_osl_gabor"] <= 1.15,
         "network_folds_vs_blender_gabor <= 0.8": ratios["network_folds_vs_blender_gabor"] <= 0.8,
     }

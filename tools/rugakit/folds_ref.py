@@ -125,3 +125,73 @@ def gaussian_fold_rms(eps, h: float, r: float):
         return 2.0 * quad(f, 0, np.inf)[0] / np.sqrt(2 * np.pi) - 1.0
 
     return _solve_amplitudes(eps, h, r, F, 1e-9)
+
+
+
+def _gh_newton_step(c: float, k: float, x: np.ndarray, w: np.ndarray) -> float:
+    q = np.sqrt(c * c + k * k * x * x)
+    return max(k - ((w * q).sum() - 1.0) / (w * k * x * x / q).sum(), 1e-9)
+
+
+def _gh_root(c: float, x: np.ndarray, w: np.ndarray) -> float:
+    k = np.sqrt(max(2 * c * (1 - c), 1e-12))
+    for _ in range(30):
+        k = _gh_newton_step(c, k, x, w)
+    return k
+
+
+def fold_rms_start_fit(deg: int = 5, nodes: int = 12) -> np.ndarray:
+    """Coefficients (highest power first) of the least-squares polynomial P with k(c) ~ sqrt(1 - c^2) P(c), k the
+    root of the `nodes`-point Gauss-Hermite arc E sqrt(c^2 + k^2 Z^2) = 1, at 500 points of c in [0.001, 0.999]:
+    the start of response.h's one Newton step."""
+    x, w = _gauss_hermite(nodes)
+    cs = np.linspace(0.001, 0.999, 500)
+    g = np.array([_gh_root(c, x, w) for c in cs]) / np.sqrt(1 - cs * cs)
+    return np.polyfit(cs, g, deg)
+
+
+def fold_rms_newton_error(eps, eps_cr: float, steps: int = 1, start: np.ndarray | None = None,
+                          nodes: int = 12) -> np.ndarray:
+    """Relative error, per shortening eps, of `steps` Newton steps on the `nodes`-point Gauss-Hermite arc from
+    the start sqrt(1 - c^2) P(c) (P: `start`'s coefficients, default fold_rms_start_fit()) or, with start = [],
+    from the first-order k = sqrt(2 c (1 - c)), against the converged root of the same quadrature."""
+    x, w = _gauss_hermite(nodes)
+    coeffs = fold_rms_start_fit(nodes=nodes) if start is None else np.asarray(start, dtype=np.float64)
+    out = []
+    for e in np.atleast_1d(np.asarray(eps, dtype=np.float64)):
+        c = (1.0 - e) / (1.0 - eps_cr)
+        k = np.sqrt(1 - c * c) * np.polyval(coeffs, c) if len(coeffs) else np.sqrt(2 * c * (1 - c))
+        for _ in range(steps):
+            k = _gh_newton_step(c, k, x, w)
+        out.append(abs(k / _gh_root(c, x, w) - 1.0))
+    return np.array(out)
+
+
+def gauss_hermite_fold_rms(eps, h: float, r: float, nodes: int = 12) -> np.ndarray:
+    """gaussian_fold_rms with the arc integral replaced by the `nodes`-point Gauss-Hermite rule the shader uses,
+    solved to convergence (30 Newton steps): what response.h's start + one step should reproduce to float
+    rounding."""
+    x, w = _gauss_hermite(nodes)
+    lam, ecr = wavelength(h, r), critical_strain(r)
+    out = []
+    for e in np.atleast_1d(np.asarray(eps, dtype=np.float64)):
+        if not ecr < e < 1.0:
+            out.append(0.0)
+            continue
+        out.append(_gh_root((1.0 - e) / (1.0 - ecr), x, w) * (1.0 - ecr) * lam / (2.0 * np.pi))
+    return np.array(out)
+
+
+def jiang_wavelength(h: float, r: float, eps_pre):
+    """Finite-strain wavelength on the released substrate (Jiang et al. 2007, PNAS 104, 15607, Eq. 3):
+    lambda0 / ((1 + eps_pre) (1 + xi)^(1/3)), xi = 5 eps_pre (1 + eps_pre) / 32, lambda0 = wavelength(h, r)."""
+    e = np.asarray(eps_pre, dtype=np.float64)
+    xi = 5.0 * e * (1.0 + e) / 32.0
+    return wavelength(h, r) / ((1.0 + e) * (1.0 + xi) ** (1.0 / 3.0))
+
+
+def jiang_rest_wavelength(h: float, r: float, eps_c):
+    """jiang_wavelength carried back to the rest pose (the bonding state): the released substrate is the deformed
+    pose, shortened by sigma2 = 1 / (1 + eps_pre), so eps_pre = eps_c and lambda_rest = lambda_def (1 + eps_c)."""
+    e = np.maximum(np.asarray(eps_c, dtype=np.float64), 0.0)
+    return jiang_wavelength(h, r, e) * (1.0 + e)

@@ -58,6 +58,43 @@ float ruga_wrinkle_response(float eps_c, float eps_s, float threshold, float ful
 // and the strain response is A(eps) / A(full_compression) (1 at full_compression, growing past it as (3)
 // does, so wrinkle_amount = min(response, 1)). stretch_smoothing acts as in the artist model.
 
+// Finite strain (issue #16: the wavelength under strong compression). The classical (1) is a small-strain result.
+// Jiang, Khang, Song, Huang & Rogers 2007 (PNAS 104, 15607, "Finite deformation mechanics in buckled thin films
+// on compliant supports", Eq. 2-4) bond a stress-free film to a substrate pre-stretched by eps_pre and release it;
+// with the substrate's geometric and constitutive nonlinearity kept to the next order, the wavelength measured on
+// the released substrate is
+//     lambda_def = lambda0 / ((1 + eps_pre) (1 + xi)^(1/3)),   xi = 5 eps_pre (1 + eps_pre) / 32,        (5)
+// lambda0 the small-strain (1) (their amplitude carries the same (1 + xi)^(-1/3)); the wavelength shrinks
+// faster than the substrate does. Ruga's rest pose is the bonding state: the film is stress-free on Pref, and
+// the deformed pose has shortened the substrate by sigma2, so 1 + eps_pre = 1 / sigma2, i.e. eps_pre is exactly
+// the shader's eps_c = 1/sigma2 - 1. The first factor of (5) is the substrate's own shortening, which a pattern
+// laid out on Pref undergoes by construction (it is drawn on the rest pose and carried by the deformation); what
+// is left, on the rest pose, is
+//     lambda_rest = lambda_def / sigma2 = lambda0 (1 + xi)^(-1/3),  f_rest = f0 (1 + xi)^(1/3)            (6)
+// 1.3% shorter at 10% shortening (eps_c 0.11), 3.1% at 30% (eps_c 0.43), 5.5% at 40% (eps_c 0.67), 1 at rest.
+// (Cerda & Mahadevan 2003's lambda ~ strain^(-1/4) is the other case the issue names: a free sheet stretched
+// along the crests, whose only foundation is the tension; on a foundation as stiff as the dermis the tension
+// term is a small correction and it needs the sheet's length, which a shader does not have: not implemented.)
+// (6) enters the amplitude by the length condition (4): the same slopes at a shorter wavelength are lower.
+//
+// How (6) varies without shearing the pattern: only the Gabor carrier frequency follows the strain; the impulse
+// grid, the envelope (a) and the normalisation stay laid out for f0, which depends on the material alone, so the
+// impulses never move with the strain (anchored: as the skin compresses, each kernel's crests stay centred on
+// their impulse and their spacing contracts continuously, C1 in eps_c) and neighbouring points read the same
+// impulses. Each kernel's phase is measured from its own impulse centre, so where f varies over the surface a
+// kernel reads cos(2 pi f(x) d.(x - x_i)) within its radius r: its local frequency is off by at most |grad f| r
+// (relative |grad f| r / f, r = 4.4 wavelengths at 0.3 octave: 0.2% when the compression changes by 10% over
+// 20 wavelengths), bounded, not accumulated over the surface as a global phase f(x) d.x would be (which shears
+// by |grad f| |x|, growing without bound: the seams of a naive frequency field). The analytic gradient leaves
+// that |grad f| term out, as it leaves out the direction field's (exact wherever the compression is uniform).
+
+// (6): the rest-pose frequency factor (1 + xi)^(1/3) at the shader's compression eps_c (1 for eps_c <= 0).
+float ruga_fold_finite_strain_factor(float eps_c)
+{
+    float e = max(eps_c, 0.0);
+    return cbrt(1.0 + 5.0 * e * (1.0 + e) / 32.0);
+}
+
 #define RUGA_RESPONSE_ARTIST 0
 #define RUGA_RESPONSE_PHYSICAL 1
 
@@ -124,55 +161,88 @@ float ruga_fold_amplitude(float eps, float eps_cr, float lambda)
 // 0.4% of f^2 for the fold presets' 0.3 octave). To first order in eps - eps_cr this is (3)/sqrt(2) again.
 // E_Z by 12-point Gauss-Hermite quadrature (Abramowitz & Stegun 25.4.46; nodes/weights from NumPy's hermegauss,
 // the six positive nodes with doubled weights; the rms within 0.4% of SciPy's quad: tests/shaders/unit_folds), kappa by Newton.
+// One node of the quadrature: weight w at the squared abscissa z2; adds to e and to de/dk.
+void ruga_gauss_arc_node(float c2, float k, float z2, float w, output float e, output float dk)
+{
+    float q = sqrt(c2 + k * k * z2);
+    e += w * q;
+    dk += w * k * z2 / max(q, 1e-30);
+}
+
+// Written without a loop (the six nodes one by one), so that OSL's runtime optimiser folds it to a constant where
+// c and k are (the response at full_compression, when the material parameters are not connected).
 float ruga_gauss_arc(float c, float k, output float dk)
 {
-    float x[6] = { 0.44440300194413895, 1.3403751971516167, 2.259464451000799, 3.2237098287700974,
-                   4.2718258479322815, 5.500901704467748 };
-    float w[6] = { 0.6433287230256599, 0.2939340960906599, 0.058233375824728345, 0.0044067613750664,
-                   9.674369845181288e-05, 2.9998543352743247e-07 };
+    float c2 = c * c;
     float e = 0.0;
     dk = 0.0;
-    for (int i = 0; i < 6; i++) {
-        float z2 = x[i] * x[i];
-        float q = sqrt(c * c + k * k * z2);
-        e += w[i] * q;
-        dk += w[i] * k * z2 / max(q, 1e-30);
-    }
+    ruga_gauss_arc_node(c2, k, 0.44440300194413895 * 0.44440300194413895, 0.6433287230256599, e, dk);
+    ruga_gauss_arc_node(c2, k, 1.3403751971516167 * 1.3403751971516167, 0.2939340960906599, e, dk);
+    ruga_gauss_arc_node(c2, k, 2.259464451000799 * 2.259464451000799, 0.058233375824728345, e, dk);
+    ruga_gauss_arc_node(c2, k, 3.2237098287700974 * 3.2237098287700974, 0.0044067613750664, e, dk);
+    ruga_gauss_arc_node(c2, k, 4.2718258479322815 * 4.2718258479322815, 9.674369845181288e-05, e, dk);
+    ruga_gauss_arc_node(c2, k, 5.500901704467748 * 5.500901704467748, 2.9998543352743247e-07, e, dk);
     return e;
 }
 
 // rms height of the Gaussian fold field at shortening eps (0 below eps_cr).
+// Newton converges quadratically (relative error e -> ~0.05 e^2), so the cost is in the number of steps. The start
+// is a fit of the root itself: k(c) = sqrt(1 - c^2) P(c), P the least-squares quintic through the 12-point root
+// at 500 points of c in [0.001, 0.999] (P(0) ~ sqrt(pi/2), where E|Z| k = 1; P(1) = 1 to first order);
+// it is within 7.0e-4 of the root, and one Newton step brings that to 2.4e-7 (float rounding) at every c
+// (tools/rugakit/folds_ref.py: fold_rms_start_fit, fold_rms_newton_error). Issue #16's budget: this replaced six
+// steps from the first-order start c + k^2 / (2 c) = 1, for a sixth of the cost, the same floats to ~2 ulp.
+#define RUGA_FOLD_K_P5 -0.2314246624213015
+#define RUGA_FOLD_K_P4 0.4573876296108601
+#define RUGA_FOLD_K_P3 -0.26466221648173566
+#define RUGA_FOLD_K_P2 -0.1621935953709871
+#define RUGA_FOLD_K_P1 -0.00914685929361131
+#define RUGA_FOLD_K_P0 1.2107846856011673
+
 float ruga_fold_rms(float eps, float eps_cr, float lambda)
 {
     if (!(eps > eps_cr) || !(eps < 1.0))
         return 0.0;
     float c = (1.0 - eps) / (1.0 - eps_cr);
-    float k = sqrt(max(2.0 * c * (1.0 - c), 1e-12));  // first order: c + k^2 / (2 c) = 1
-    for (int i = 0; i < 6; i++) {
-        float dk;
-        float e = ruga_gauss_arc(c, k, dk);
-        k = max(k - (e - 1.0) / max(dk, 1e-12), 1e-9);
-    }
+    float P = ((((RUGA_FOLD_K_P5 * c + RUGA_FOLD_K_P4) * c + RUGA_FOLD_K_P3) * c + RUGA_FOLD_K_P2) * c
+               + RUGA_FOLD_K_P1) * c + RUGA_FOLD_K_P0;
+    float k = sqrt(max(1.0 - c * c, 0.0)) * P;
+    float dk;
+    float e = ruga_gauss_arc(c, k, dk);
+    k = max(k - (e - 1.0) / max(dk, 1e-12), 1e-9);
     return k * (1.0 - eps_cr) * lambda / (2.0 * M_PI);
 }
 
 // The physical response: frequency f (1/lambda), rms amplitude amp at compression eps_c (the shader's
 // 1/sigma2 - 1) and stretch eps_s, and the response fraction (amp over its value at full_compression,
 // given as a shortening too), and the critical shortening eps_cr.
-void ruga_physical_response(float h, float r, float eps_c, float eps_s, float full, float smoothing,
-                            output float f, output float amp, output float response, output float eps_cr)
+// With finite_strain, f is the carrier of (6) and f0 the small-strain (1) the impulse grid is laid out for (see
+// above); without, f = f0.
+void ruga_physical_response_finite(float h, float r, float eps_c, float eps_s, float full, float smoothing,
+                                   int finite_strain, output float f, output float f0, output float amp,
+                                   output float response, output float eps_cr)
 {
     float lambda = ruga_fold_wavelength(h, r);
-    f = clamp(1.0 / lambda, 1e-3, 1e5);  // omega's range: the noise's cell arithmetic stays in range
-    lambda = 1.0 / f;
+    f0 = clamp(1.0 / lambda, 1e-3, 1e5);  // omega's range: the noise's cell arithmetic stays in range
+    float ff = finite_strain ? ruga_fold_finite_strain_factor(eps_c) : 1.0;
+    float ff_full = finite_strain ? ruga_fold_finite_strain_factor(full) : 1.0;
+    f = min(f0 * ff, 1e5);
     eps_cr = ruga_fold_critical_strain(r);
     float eps = max(eps_c, 0.0) / (1.0 + max(eps_c, 0.0));
-    float a = ruga_fold_rms(eps, eps_cr, lambda);
+    float a = ruga_fold_rms(eps, eps_cr, 1.0 / f);
     float full_eps = clamp(full, 0.0, 100.0) / (1.0 + clamp(full, 0.0, 100.0));
-    float a_full = ruga_fold_rms(max(full_eps, eps_cr + 1e-4), eps_cr, lambda);
+    float a_full = ruga_fold_rms(max(full_eps, eps_cr + 1e-4), eps_cr, 1.0 / min(f0 * ff_full, 1e5));
     float soft = 1.0 / (1.0 + max(smoothing, 0.0) * max(eps_s, 0.0));
     amp = isfinite(a) ? a * soft : 0.0;
     response = a_full > 0.0 ? amp / a_full : 0.0;
+}
+
+// The small-strain response (finite_strain off): f = f0.
+void ruga_physical_response(float h, float r, float eps_c, float eps_s, float full, float smoothing,
+                            output float f, output float amp, output float response, output float eps_cr)
+{
+    float f0;
+    ruga_physical_response_finite(h, r, eps_c, eps_s, full, smoothing, 0, f, f0, amp, response, eps_cr);
 }
 
 #endif  // RUGA_DEFORM_RESPONSE_H

@@ -60,27 +60,41 @@ float ruga_fold_sharpness(float eps, float eps0, float eps1, float crease)
 // the first the footprint loses). Returns the height amp gain y(n(q')), q' = q + the micro-movement drift, and
 // its exact gradient with respect to q' (grad; the drift's own slope, below micro_movement, is left out as
 // it always was), the filter gain, and the Gabor parameters for the bump-to-roughness.
-float ruga_fold_field(float amp, float f, float s, float bandwidth, float impulses, int seed, float L, int dims,
-                      point q, vector dir, vector dqdx, vector dqdy, float filter_width,
-                      float micro_movement, float micro_time,
-                      output vector grad, output float gain, output ruga_gabor_params g)
+// The carrier frequency f may differ from f_grid, the frequency the impulse grid, the envelope and the
+// normalisation are laid out for (the finite-strain wavelength, response.h (6): f follows the strain, f_grid the
+// material only, so the impulses stay put as f changes); the spectrum is then centred at f with the spread of f_grid.
+float ruga_fold_field_carrier(float amp, float f, float f_grid, float s, float bandwidth, float impulses, int seed,
+                              float L, int dims, point q, vector dir, vector dqdx, vector dqdy, float filter_width,
+                              float micro_movement, float micro_time,
+                              output vector grad, output float gain, output ruga_gabor_params g)
 {
     grad = vector(0);
     gain = 1.0;
     if (filter_width > 0.0)
         gain = ruga_filter_gain(ruga_footprint_variance(dqdx, dqdy, dir, filter_width), f);
-    g = ruga_gabor_setup_crest(f, bandwidth, impulses, seed, dims, L);
+    g = ruga_gabor_setup_crest(f_grid, bandwidth, impulses, seed, dims, L);
+    g.f = max(f, 1e-6);  // the carrier (= f_grid unless the wavelength follows the strain)
     if (!(amp * gain > 0.0))  // early out: nothing compressed, or nothing the footprint can resolve
         return 0.0;
     point qm = q;
-    if (micro_movement > 0.0)  // small, high-frequency drift of the folds with time
-        qm += (micro_movement / f) * (vector(noise("perlin", q * (0.5 * f), micro_time)) - vector(0.5));
+    if (micro_movement > 0.0)  // small, high-frequency drift of the folds with time (on the grid's scale)
+        qm += (micro_movement / f_grid) * (vector(noise("perlin", q * (0.5 * f_grid), micro_time)) - vector(0.5));
     vector gn;
     float n = dims == 2 ? ruga_gabor2(g, qm, dir, gn) : ruga_gabor3(g, qm, dir, gn);
     float dy;
     float y = ruga_fold_profile(n, s * gain, dy);
     grad = gn * (amp * gain * dy);
     return amp * gain * y;
+}
+
+// One fold field at one frequency f (carrier and grid alike).
+float ruga_fold_field(float amp, float f, float s, float bandwidth, float impulses, int seed, float L, int dims,
+                      point q, vector dir, vector dqdx, vector dqdy, float filter_width,
+                      float micro_movement, float micro_time,
+                      output vector grad, output float gain, output ruga_gabor_params g)
+{
+    return ruga_fold_field_carrier(amp, f, f, s, bandwidth, impulses, seed, L, dims, q, dir, dqdx, dqdy, filter_width,
+                                   micro_movement, micro_time, grad, gain, g);
 }
 
 #endif  // RUGA_NOISE_FOLDS_H

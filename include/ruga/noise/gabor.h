@@ -127,6 +127,7 @@ float ruga_gabor3(ruga_gabor_params g, point p, vector d, output vector grad)
     float rinv2 = 1.0 / r2;
     float R2 = cell_size * cell_size;
     float iL2 = 1.0 / (g.L * g.L);
+    float oL2 = 1.0 - iL2;
     float k = -M_PI * g.a * g.a;
     float w2pi = 2.0 * M_PI * g.f;
     // ruga_cell_seed(ix, iy, iz, seed) = hash(ix ^ hash(iy ^ hash(iz ^ hash(seed)))), its inner hashes hoisted
@@ -162,13 +163,15 @@ float ruga_gabor3(ruga_gabor_params g, point p, vector d, output vector grad)
                         continue;
                     float w = 2.0 * ruga_hash_to_unit(ruga_hash(h)) - 1.0;
                     float win = 1.0 - Q * rinv2;
-                    float e = w * exp(k * Q) * win * win;
-                    float de = 2.0 * k - 4.0 * rinv2 / win;  // d(ln envelope)/dQ * 2; grad Q / 2 = iL2 x + (1 - iL2) xd d
+                    float ew = w * exp(k * Q) * win;
+                    float e = ew * win;
+                    // e d(ln envelope)/dQ * 2 = 2 k e - 4 ew / r^2 (no division by win); grad Q / 2 = iL2 x + (1 - iL2) xd d
+                    float ede = 2.0 * k * e - 4.0 * rinv2 * ew;
                     float ph = w2pi * xd;
                     float c, sn;
                     sincos(ph, sn, c);
                     value += e * c;
-                    gsum += e * (de * c * (iL2 * x + (1.0 - iL2) * xd * d) - w2pi * sn * d);
+                    gsum += (ede * c) * (iL2 * x + oL2 * xd * d) - (e * w2pi * sn) * d;
                 }
             }
         }
@@ -189,6 +192,7 @@ float ruga_gabor2(ruga_gabor_params g, point p, vector d, output vector grad)
     float rinv2 = 1.0 / r2;
     float R2 = cell_size * cell_size;
     float iL2 = 1.0 / (g.L * g.L);
+    float oL2 = 1.0 - iL2;
     float k = -M_PI * g.a * g.a;
     float w2pi = 2.0 * M_PI * g.f;
     vector d2 = vector(d[0], d[1], 0);
@@ -217,13 +221,14 @@ float ruga_gabor2(ruga_gabor_params g, point p, vector d, output vector grad)
                     continue;
                 float w = 2.0 * ruga_hash_to_unit(ruga_hash(h)) - 1.0;
                 float win = 1.0 - Q * rinv2;
-                float e = w * exp(k * Q) * win * win;
-                float de = 2.0 * k - 4.0 * rinv2 / win;
+                float ew = w * exp(k * Q) * win;
+                float e = ew * win;
+                float ede = 2.0 * k * e - 4.0 * rinv2 * ew;
                 float ph = w2pi * xd;
                 float c, sn;
                 sincos(ph, sn, c);
                 value += e * c;
-                gsum += e * (de * c * (iL2 * vector(xx, xy, 0) + (1.0 - iL2) * xd * d2) - w2pi * sn * d2);
+                gsum += (ede * c) * (iL2 * vector(xx, xy, 0) + oL2 * xd * d2) - (e * w2pi * sn) * d2;
             }
         }
     }

@@ -82,9 +82,47 @@ def check_mechanics(ctx):
     e_rms = np.abs(rms[sub] / ref_rms - 1).max()
     print(f"    Gaussian-field rms vs SciPy: max relative error {e_rms:.2e} over {sub.sum()} points")
     assert e_rms < 0.01, f"rms off the Gaussian arc-length condition by {e_rms:.3g}"
+    # ... and the same quadrature's root, converged in NumPy: the shader's fitted start and single Newton step
+    # (response.h) reach it to float rounding (the fit alone is 7e-4 off). The ratio r is recovered from the
+    # shader's own critical strain (checked above to 5e-4), as st's rounding of r, magnified ~10x near onset,
+    # would otherwise dominate: r = 3 (4 eps_cr)^(-3/2); and the rms is compared in units of the shader's own
+    # wavelength (rms is linear in it; its ~7e-5 rounding is checked above)
+    r_sh = 3.0 * (4.0 * _grid(ctx, "critical")) ** -1.5
+    ref_gh = np.array([R.gauss_hermite_fold_rms(e, FILM, rr)[0] / R.wavelength(FILM, rr)
+                       for e, rr in zip(eps[sub], r_sh[sub])])
+    rel_gh = np.abs(rms[sub] / _grid(ctx, "wavelength")[sub] / ref_gh - 1)
+    # float conditioning: 1 - c (c = (1 - eps)/(1 - eps_cr)) carries ~6e-8 / (1 - c) relative rounding, halved in k
+    one_minus_c = 1.0 - (1.0 - eps[sub]) / (1.0 - _grid(ctx, "critical")[sub])
+    e_gh, e_all = rel_gh[one_minus_c > 1e-2].max(), (rel_gh * one_minus_c).max()
+    print(f"    rms vs the converged 12-point root: max relative error {e_gh:.2e} where 1 - c > 0.01, "
+          f"max error x (1 - c) {e_all:.2e}")
+    assert e_gh < 1e-5 and e_all < 3e-7, f"rms off the converged Gauss-Hermite root by {e_gh:.3g} ({e_all:.3g})"
+    e_newton = R.fold_rms_newton_error(np.linspace(0.03, 0.99, 200), R.critical_strain(100.0), steps=1)
+    assert e_newton.max() < 1e-6, f"one Newton step from the fitted start leaves {e_newton.max():.2g}"
     # ... which near onset is the sinusoid's A / sqrt(2) (the same first-order law)
     n2 = near & sub | near
     assert np.abs(rms[n2] / (A[n2] / np.sqrt(2)) - 1).max() < 0.05
+
+
+def check_finite_strain(ctx):
+    """finite_strain: the rest-pose wavelength is Jiang et al. 2007's released wavelength times 1 + eps_pre
+    (eps_pre = eps_c), and the amplitude scales with it (the length condition at the shorter wavelength)."""
+    S, T = _coords(_grid(ctx, "rms").shape)
+    r_sh = 3.0 * (4.0 * _grid(ctx, "critical")) ** -1.5  # r as the shader saw it (see check_mechanics)
+    eps = ctx.images["grid.inputs"][..., 2].astype(np.float64)
+    eps_c = eps / (1.0 - eps)
+    lam = _grid(ctx, "finite_wavelength")
+    ref = np.vectorize(R.jiang_rest_wavelength)(FILM, r_sh, eps_c)
+    e_lam = np.abs(lam / ref - 1).max()
+    shift = (1 - lam / _grid(ctx, "wavelength"))[eps > 0.28].min()
+    print(f"    finite-strain rest wavelength vs Jiang et al.: max relative error {e_lam:.2e}; "
+          f"shorter by >= {shift:.1%} past 28 % shortening")
+    assert e_lam < 2e-4, f"finite-strain wavelength off Jiang et al. 2007 by {e_lam:.3g}"
+    rms, frms = _grid(ctx, "rms"), _grid(ctx, "finite_rms")
+    on = rms > 0
+    assert np.array_equal(frms > 0, on), "finite strain moved the critical strain"
+    ratio = frms[on] / rms[on] / (lam[on] / _grid(ctx, "wavelength")[on])
+    assert np.abs(ratio - 1).max() < 1e-4, f"amplitude not scaled with the wavelength ({np.abs(ratio - 1).max():.3g})"
 
 
 def check_sharpness(ctx):

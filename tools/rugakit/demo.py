@@ -2,7 +2,8 @@
 # Copyright Contributors to the Ruga Project.
 """``ruga demo``: the pictures of the method, rendered into one directory (``build/demo/`` by the preset).
 
-- ``fig1_elbow.png``: the bent elbow without and with Ruga's wrinkles, side by side (paper Fig. 1);
+- ``fig1_elbow.png``: the bent elbow without Ruga, with the artist response and with the physical folds
+  (skin_elbow preset), side by side (paper Fig. 1; issue #16);
 - ``elbow_bend.gif`` and ``elbow_bend/frame_NNNN.png``: the bend as an animated sequence;
 - ``tension_sheet.png``: the tension map <stretch, compression, 0> over the animation;
 - ``sweep_rho_omega.png``: the wrinkle height over a rho x omega grid, for lookdev;
@@ -71,16 +72,24 @@ def _label(img: np.ndarray, text: str) -> np.ndarray:
     return np.asarray(contact_sheet([img], [text], 1, None, pad=0))
 
 
+#: Fig. 1's panels: label, wrinkles preset (None: no wrinkles). Issue #16: the artist skin preset reads as noise
+#: (short, symmetric ripples); the physical skin_elbow preset draws folds (long crests, narrow valleys).
+FIG1_PANELS = (("without: base mesh only", None), ("artist response (skin preset)", "skin"),
+               ("physical folds (skin_elbow preset)", "skin_elbow"))
+
+
 def fig1(session: Any, wrinkles: Any, out: str, w: int, h: int, spp: int) -> str:
-    """Without / with wrinkles, side by side."""
+    """Without wrinkles, with the artist response and with the physical folds, side by side."""
     from PIL import Image
 
     from .sheet import contact_sheet, save_image
 
     tiles = []
-    for label, rho_scale in (("without: base mesh only", 0.0), ("with Ruga wrinkles (skin preset)", 1.0)):
-        params = _wrinkle_params(wrinkles, "skin")
-        params["rho"] = params.get("rho", 0.0003) * rho_scale
+    for label, preset in FIG1_PANELS:
+        params = _wrinkle_params(wrinkles, preset or "skin")
+        if preset is None:
+            params["rho"] = 0.0
+            params["response_model"] = "artist"
         session.set_beauty([(wrinkles, params)], _material("skin"), sun_direction=ELBOW_SUN, sun_strength=3.0)
         session.look_at(ELBOW_EYE, ELBOW_TARGET, w, h)
         tmp = os.path.join(out, f".fig1_{len(tiles)}.png")
@@ -88,8 +97,9 @@ def fig1(session: Any, wrinkles: Any, out: str, w: int, h: int, spp: int) -> str
         tiles.append((np.asarray(Image.open(tmp).convert("RGB")), label))
         os.unlink(tmp)
     path = os.path.join(out, "fig1_elbow.png")
-    save_image(contact_sheet([t for t, _ in tiles], [lab for _, lab in tiles], 2,
-                             "Elbow bent 120 degrees: the same mesh without and with Ruga"), path)
+    save_image(contact_sheet([t for t, _ in tiles], [lab for _, lab in tiles], len(tiles),
+                             "Elbow bent 120 degrees: the same mesh without Ruga, with the artist response and with "
+                             "the physical folds"), path)
     return path
 
 

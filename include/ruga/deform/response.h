@@ -71,7 +71,7 @@ float ruga_wrinkle_response(float eps_c, float eps_s, float threshold, float ful
 // laid out on Pref undergoes by construction (it is drawn on the rest pose and carried by the deformation); what
 // is left, on the rest pose, is
 //     lambda_rest = lambda_def / sigma2 = lambda0 (1 + xi)^(-1/3),  f_rest = f0 (1 + xi)^(1/3)            (6)
-// 1.3% shorter at 10% shortening (eps_c 0.11), 3.1% at 30% (eps_c 0.43), 5.5% at 40% (eps_c 0.67), 1 at rest.
+// 0.6% shorter at 10% shortening (eps_c 0.11), 3.0% at 30% (eps_c 0.43), 5.2% at 40% (eps_c 0.67), 1 at rest.
 // (Cerda & Mahadevan 2003's lambda ~ strain^(-1/4) is the other case the issue names: a free sheet stretched
 // along the crests, whose only foundation is the tension; on a foundation as stiff as the dermis the tension
 // term is a small correction and it needs the sheet's length, which a shader does not have: not implemented.)

@@ -25,6 +25,24 @@
 // Its skewness (NumPy, same quadrature) is -0.34 at s = 0.2, -0.50 at s = 0.3, -0.66 at s = 0.4.
 // s = 0 is the identity (today's symmetric Gabor profile, bit for bit up to the 1/S(0) = 1 factor).
 
+//
+// Fold localisation (period doubling). Compressed further, a wrinkled film on a soft foundation stops sharing the
+// excess length equally among its wrinkles: past a second threshold the period doubles, alternate valleys deepening
+// while the ones between flatten (Brau, Vandeparre, Sabbah, Poulard, Boudaoud & Damman 2011, Nature Phys. 7, 56:
+// at about 0.2 shortening for a neo-Hookean foundation, a supercritical bifurcation whose subharmonic grows as the
+// square root of the distance to that threshold), and on softer (fluid-like) foundations one fold takes most of the
+// length (Pocivavsek, Dellsy, Kern, Johnson, Lin, Lee & Cerda 2008, Science 320, 912). Ruga adds that
+// subharmonic to the field: m, the kernels of negative weight at half the carrier (include/ruga/noise/gabor.h:
+// each deepens the valley at its centre and lifts the neighbouring ones), with share
+//     beta(eps) = localisation sqrt(max(eps / eps_pd - 1, 0)),   n' = (n + beta m) / sqrt(1 + beta^2)
+// (eps the shortening, eps_pd the onset `localisation_onset`; the same square-root law as the first bifurcation).
+// Below eps_pd, beta = 0 and the field is today's bit for bit. n' is Gaussian with unit variance (n and m are
+// uncorrelated: different frequencies), so the crease profile and rho keep their meaning; its slopes are less
+// steep (m's frequency is half), slope variance (2 pi f)^2 (1 + beta^2 / 4) / (1 + beta^2), so the length
+// condition (response.h (4)) needs the rms height larger by sqrt((1 + beta^2) / (1 + beta^2 / 4)): the same
+// excess length is taken up by fewer, deeper folds (ruga_fold_localised_gain). The gradient is exact: that of n'
+// (both fields' analytic gradients), through the profile.
+
 #ifndef RUGA_NOISE_FOLDS_H
 #define RUGA_NOISE_FOLDS_H
 
@@ -54,6 +72,20 @@ float ruga_fold_sharpness(float eps, float eps0, float eps1, float crease)
     return clamp(crease, 0.0, RUGA_FOLD_SHARP_MAX) * t * t * (3.0 - 2.0 * t);
 }
 
+// beta(eps): the subharmonic's share at shortening eps (see above); 0 up to the onset eps_pd.
+float ruga_fold_localisation(float eps, float eps_pd, float localisation)
+{
+    float t = eps / max(eps_pd, 1e-6) - 1.0;
+    return t > 0.0 ? max(localisation, 0.0) * sqrt(t) : 0.0;
+}
+
+// The rms height factor that keeps the folds taking up the compressed length with the subharmonic (see above).
+float ruga_fold_localised_gain(float beta)
+{
+    float b2 = beta * beta;
+    return sqrt((1.0 + b2) / (1.0 + 0.25 * b2));
+}
+
 // One fold field: rms amplitude `amp` at frequency f (cycles per domain unit), crest elongation L, sharpness s,
 // on the domain point q (rest pose, or scaled st when dims = 2) across direction dir (unit). Faded by the
 // footprint filter (gain at f, Lagae & Drettakis 2011); the sharpness fades with it (the crease's harmonics are
@@ -63,15 +95,22 @@ float ruga_fold_sharpness(float eps, float eps0, float eps1, float crease)
 // The carrier frequency f may differ from f_grid, the frequency the impulse grid, the envelope and the
 // normalisation are laid out for (the finite-strain wavelength, response.h (6): f follows the strain, f_grid the
 // material only, so the impulses stay put as f changes); the spectrum is then centred at f with the spread of f_grid.
-float ruga_fold_field_carrier(float amp, float f, float f_grid, float s, float bandwidth, float impulses, int seed,
-                              float L, int dims, point q, vector dir, vector dqdx, vector dqdy, float filter_width,
-                              float micro_movement, float micro_time,
-                              output vector grad, output float gain, output ruga_gabor_params g)
+// beta > 0 adds the subharmonic of period doubling (fold localisation, below), with share beta^2 / (1 + beta^2) of
+// the variance before the profile; beta = 0 is the field as before, bit for bit.
+float ruga_fold_field_localised(float amp, float f, float f_grid, float s, float beta, float bandwidth,
+                                float impulses, int seed, float L, int dims, point q, vector dir, vector dqdx,
+                                vector dqdy, float filter_width, float micro_movement, float micro_time,
+                                output vector grad, output float gain, output ruga_gabor_params g)
 {
     grad = vector(0);
     gain = 1.0;
-    if (filter_width > 0.0)
-        gain = ruga_filter_gain(ruga_footprint_variance(dqdx, dqdy, dir, filter_width), f);
+    float gain_sub = 1.0;
+    if (filter_width > 0.0) {
+        float fv = ruga_footprint_variance(dqdx, dqdy, dir, filter_width);
+        gain = ruga_filter_gain(fv, f);
+        if (beta > 0.0)
+            gain_sub = ruga_filter_gain(fv, 0.5 * f);  // the subharmonic is filtered at its own frequency
+    }
     g = ruga_gabor_setup_crest(f_grid, bandwidth, impulses, seed, dims, L);
     g.f = max(f, 1e-6);  // the carrier (= f_grid unless the wavelength follows the strain)
     if (!(amp * gain > 0.0))  // early out: nothing compressed, or nothing the footprint can resolve
@@ -80,11 +119,33 @@ float ruga_fold_field_carrier(float amp, float f, float f_grid, float s, float b
     if (micro_movement > 0.0)  // small, high-frequency drift of the folds with time (on the grid's scale)
         qm += (micro_movement / f_grid) * (vector(noise("perlin", q * (0.5 * f_grid), micro_time)) - vector(0.5));
     vector gn;
-    float n = dims == 2 ? ruga_gabor2(g, qm, dir, gn) : ruga_gabor3(g, qm, dir, gn);
+    float n;
+    if (beta > 0.0) {
+        // n' = (n + beta (gain_sub / gain) m) / sqrt(1 + beta^2): unit variance where both are resolved; the
+        // subharmonic fades with its own gain (>= gain) as the footprint grows
+        vector gm;
+        float m;
+        n = dims == 2 ? ruga_gabor2_sub(g, qm, dir, 1, gn, m, gm) : ruga_gabor3_sub(g, qm, dir, 1, gn, m, gm);
+        float bs = beta * gain_sub / gain;
+        float inv = 1.0 / sqrt(1.0 + beta * beta);
+        n = (n + bs * m) * inv;
+        gn = (gn + bs * gm) * inv;
+    } else {
+        n = dims == 2 ? ruga_gabor2(g, qm, dir, gn) : ruga_gabor3(g, qm, dir, gn);
+    }
     float dy;
     float y = ruga_fold_profile(n, s * gain, dy);
     grad = gn * (amp * gain * dy);
     return amp * gain * y;
+}
+
+float ruga_fold_field_carrier(float amp, float f, float f_grid, float s, float bandwidth, float impulses, int seed,
+                              float L, int dims, point q, vector dir, vector dqdx, vector dqdy, float filter_width,
+                              float micro_movement, float micro_time,
+                              output vector grad, output float gain, output ruga_gabor_params g)
+{
+    return ruga_fold_field_localised(amp, f, f_grid, s, 0.0, bandwidth, impulses, seed, L, dims, q, dir, dqdx, dqdy,
+                                     filter_width, micro_movement, micro_time, grad, gain, g);
 }
 
 // One fold field at one frequency f (carrier and grid alike).

@@ -51,6 +51,19 @@
 // The variance: lambda = m / (r L)^dims and Int g^2 grows by L^(dims-1) (a stretch of dims-1 axes), so their
 // product, and the normalisation, do not depend on L. L = 1 is the isotropic kernel above, term for term.
 
+//
+// The subharmonic (issue #16: period doubling, fold localisation; include/ruga/noise/folds.h). ruga_gabor3_sub and
+// ruga_gabor2_sub return, with the noise, a second field from the same impulses: the kernels of negative weight
+// at half the carrier, min(w, 0) env(x) cos(pi f d.x). A kernel of negative weight has a valley at its centre;
+// its subharmonic deepens that valley and lifts the two at +-1 wavelength (cos(pi f d.x) = 1, -1 there) and leaves
+// the crests between (cos = 0): alternate valleys deepen, the period doubles (Brau et al. 2011), and only valleys
+// do (folds go into the foundation). Even in d, as the kernel is (no seams). Its mean is
+// E[min(w, 0)] lambda Int env cos(pi f u) ~ exp(-pi f^2 / (4 a^2)) < 1e-6 for bandwidths <= 1 (0 in practice)
+// and its variance lambda E[w^2 1(w < 0)] Int g^2 = half the noise's (E[w^2 1(w < 0)] = 1/6 against 1/3; the
+// cos^2 term's 2(f/2) part is again < 1e-5), so it is normalised by sqrt(2) g.norm to unit variance. Cost: one
+// sincos of the half angle replaces the full one (cos = 2 ch^2 - 1, sin = 2 sh ch). sub = 0 is ruga_gabor3 as
+// before, instruction for instruction (OSL folds the constant flag).
+
 #ifndef RUGA_NOISE_GABOR_H
 #define RUGA_NOISE_GABOR_H
 
@@ -116,10 +129,13 @@ int ruga_gabor_impulse(int state, int s)
 
 // 3D noise at p (domain units) with frequency direction d (unit); returns the normalised value and its
 // gradient with respect to p. d and -d give the same pattern.
-float ruga_gabor3(ruga_gabor_params g, point p, vector d, output vector grad)
+float ruga_gabor3_sub(ruga_gabor_params g, point p, vector d, int sub, output vector grad, output float sv,
+                      output vector sgrad)
 {
     float value = 0.0;
     vector gsum = vector(0);
+    float msum = 0.0;
+    vector mgsum = vector(0);
     float cell_size = g.r * g.L;
     point q = p / cell_size;
     float cx = floor(q[0]), cy = floor(q[1]), cz = floor(q[2]);
@@ -169,22 +185,46 @@ float ruga_gabor3(ruga_gabor_params g, point p, vector d, output vector grad)
                     float ede = 2.0 * k * e - 4.0 * rinv2 * ew;
                     float ph = w2pi * xd;
                     float c, sn;
-                    sincos(ph, sn, c);
+                    vector gq = iL2 * x + oL2 * xd * d;
+                    if (sub) {  // the subharmonic: the half angle, and the full one from it
+                        float ch, sh;
+                        sincos(0.5 * ph, sh, ch);
+                        c = 2.0 * ch * ch - 1.0;
+                        sn = 2.0 * sh * ch;
+                        if (w < 0.0) {
+                            msum += e * ch;
+                            mgsum += (ede * ch) * gq - (e * 0.5 * w2pi * sh) * d;
+                        }
+                    } else {
+                        sincos(ph, sn, c);
+                    }
                     value += e * c;
-                    gsum += (ede * c) * (iL2 * x + oL2 * xd * d) - (e * w2pi * sn) * d;
+                    gsum += (ede * c) * gq - (e * w2pi * sn) * d;
                 }
             }
         }
     }
     grad = gsum * g.norm;
+    sv = msum * (g.norm * M_SQRT2);
+    sgrad = mgsum * (g.norm * M_SQRT2);
     return value * g.norm;
 }
 
+float ruga_gabor3(ruga_gabor_params g, point p, vector d, output vector grad)
+{
+    float sv;
+    vector sg;
+    return ruga_gabor3_sub(g, p, d, 0, grad, sv, sg);
+}
+
 // 2D noise on (p[0], p[1]); d in components 0, 1; grad in components 0, 1.
-float ruga_gabor2(ruga_gabor_params g, point p, vector d, output vector grad)
+float ruga_gabor2_sub(ruga_gabor_params g, point p, vector d, int sub, output vector grad, output float sv,
+                      output vector sgrad)
 {
     float value = 0.0;
     vector gsum = vector(0);
+    float msum = 0.0;
+    vector mgsum = vector(0);
     float cell_size = g.r * g.L;
     float qx = p[0] / cell_size, qy = p[1] / cell_size;
     float cx = floor(qx), cy = floor(qy);
@@ -226,14 +266,35 @@ float ruga_gabor2(ruga_gabor_params g, point p, vector d, output vector grad)
                 float ede = 2.0 * k * e - 4.0 * rinv2 * ew;
                 float ph = w2pi * xd;
                 float c, sn;
-                sincos(ph, sn, c);
+                vector gq = iL2 * vector(xx, xy, 0) + oL2 * xd * d2;
+                if (sub) {
+                    float ch, sh;
+                    sincos(0.5 * ph, sh, ch);
+                    c = 2.0 * ch * ch - 1.0;
+                    sn = 2.0 * sh * ch;
+                    if (w < 0.0) {
+                        msum += e * ch;
+                        mgsum += (ede * ch) * gq - (e * 0.5 * w2pi * sh) * d2;
+                    }
+                } else {
+                    sincos(ph, sn, c);
+                }
                 value += e * c;
-                gsum += (ede * c) * (iL2 * vector(xx, xy, 0) + oL2 * xd * d2) - (e * w2pi * sn) * d2;
+                gsum += (ede * c) * gq - (e * w2pi * sn) * d2;
             }
         }
     }
     grad = gsum * g.norm;
+    sv = msum * (g.norm * M_SQRT2);
+    sgrad = mgsum * (g.norm * M_SQRT2);
     return value * g.norm;
+}
+
+float ruga_gabor2(ruga_gabor_params g, point p, vector d, output vector grad)
+{
+    float sv;
+    vector sg;
+    return ruga_gabor2_sub(g, p, d, 0, grad, sv, sg);
 }
 
 #endif  // RUGA_NOISE_GABOR_H

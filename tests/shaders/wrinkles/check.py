@@ -17,6 +17,22 @@ OMEGA = 250.0
 PLANE = 0.1
 
 
+def _physical_rho() -> float:
+    """Physical mode's rho: the Gaussian fold field's rms at full_compression (eps_c 0.25, shortening 0.2) for
+    the skin_elbow preset, from rugakit.folds_ref (SciPy), not from the shader."""
+    from rugakit import folds_ref as R
+    from rugakit.presets import load_presets
+
+    p = load_presets()["skin_elbow"]["ruga_wrinkles"]
+    e = p["full_compression"] / (1.0 + p["full_compression"])
+    return float(R.gaussian_fold_rms(e, p["film_thickness"], p["stiffness_ratio"])[0])
+
+
+#: the proofs that run in both modes: bake-name prefix -> the height scale their bounds are stated in
+#: (artist: the skin preset, rho; physical: the skin_elbow preset, rms height at full_compression)
+MODES = {"": RHO, "phys_": _physical_rho()}
+
+
 def _h(ctx, name):
     return ctx.images[f"{name}.height"][..., 0].astype(np.float64)
 
@@ -69,18 +85,20 @@ def check_amplitude_is_rho_and_linear(ctx):
 
 
 def check_crests_run_across_compression(ctx):
-    # uniaxial compression along x: the height's gradient (across the crests) points along x
-    d, coh = _structure_direction(_h(ctx, "compress"), PLANE / 256, PLANE / 256)
-    ang = np.degrees(np.arccos(min(1.0, abs(d[0]))))
-    assert ang < 5, f"dominant gradient {ang:.2f} deg off the compression direction (x)"
-    assert coh > 0.5, f"pattern not anisotropic (coherence {coh:.2f})"
-    # pure shear: compression at 135 degrees
-    d, _ = _structure_direction(_h(ctx, "shear"), PLANE / 256, PLANE / 256)
-    c = ctx.images["shear.compression_dir"].reshape(-1, 3).mean(0)[:2]
-    ang = np.degrees(np.arccos(min(1.0, abs(d @ c / np.linalg.norm(c)))))
-    assert ang < 5, f"pure shear: gradient {ang:.2f} deg off the compression direction"
-    d, _ = _structure_direction(_h(ctx, "uv2d"), PLANE / 256, PLANE / 256)
-    assert np.degrees(np.arccos(min(1.0, abs(d[0])))) < 5, "2D (uv) variant misoriented"
+    for m in MODES:
+        # uniaxial compression along x: the height's gradient (across the crests) points along x
+        d, coh = _structure_direction(_h(ctx, m + "compress"), PLANE / 256, PLANE / 256)
+        ang = np.degrees(np.arccos(min(1.0, abs(d[0]))))
+        print(f"  {m or 'artist_'}compress: gradient {ang:.2f} deg off x, coherence {coh:.3f}")
+        assert ang < 5, f"{m}compress: dominant gradient {ang:.2f} deg off the compression direction (x)"
+        assert coh > 0.5, f"{m}compress: pattern not anisotropic (coherence {coh:.2f})"
+        # pure shear: compression at 135 degrees
+        d, _ = _structure_direction(_h(ctx, m + "shear"), PLANE / 256, PLANE / 256)
+        c = ctx.images[f"{m}shear.compression_dir"].reshape(-1, 3).mean(0)[:2]
+        ang = np.degrees(np.arccos(min(1.0, abs(d @ c / np.linalg.norm(c)))))
+        assert ang < 5, f"{m}shear: gradient {ang:.2f} deg off the compression direction"
+        d, _ = _structure_direction(_h(ctx, m + "uv2d"), PLANE / 256, PLANE / 256)
+        assert np.degrees(np.arccos(min(1.0, abs(d[0])))) < 5, f"{m}uv2d: 2D (uv) variant misoriented"
 
 
 def check_follows_the_bend(ctx):
@@ -88,17 +106,19 @@ def check_follows_the_bend(ctx):
     # along t. Rest pixel sizes: s spans the circumference 2 pi R, t the length L.
     # Three seeds pooled: one realisation's direction estimate scatters by several degrees (coherence ~0.1
     # over this strip; seeds 0-3 alone gave 0.9-5.0 deg), the pooled one by about a degree.
-    comp = ctx.images["elbow25.compression"][..., 0]
-    h = _h(ctx, "elbow25")
-    W = h.shape[1]
-    inside = np.r_[0:W // 8, W - W // 8:W]
-    strips = [_h(ctx, n)[:, inside] for n in ("elbow25", "elbow25_seed1", "elbow25_seed2")]
-    d, coh = _structure_direction(strips, 2 * np.pi * 0.04 / W, 0.4 / h.shape[0])
-    ang = np.degrees(np.arccos(min(1.0, abs(d[1]))))
-    assert ang < 5, f"elbow: gradient {ang:.2f} deg off the axial compression"
-    outside = slice(3 * W // 8, 5 * W // 8)  # stretched side
-    assert np.abs(h[:, outside]).max() < 1e-9, "wrinkles on the stretched side of the bend"
-    assert comp[:, inside].mean() > 0.1 and np.abs(h[:, inside]).std() > 0.3 * RHO
+    for m, rho in MODES.items():
+        comp = ctx.images[f"{m}elbow25.compression"][..., 0]
+        h = _h(ctx, m + "elbow25")
+        W = h.shape[1]
+        inside = np.r_[0:W // 8, W - W // 8:W]
+        strips = [_h(ctx, m + n)[:, inside] for n in ("elbow25", "elbow25_seed1", "elbow25_seed2")]
+        d, coh = _structure_direction(strips, 2 * np.pi * 0.04 / W, 0.4 / h.shape[0])
+        ang = np.degrees(np.arccos(min(1.0, abs(d[1]))))
+        print(f"  {m or 'artist_'}elbow25: gradient {ang:.2f} deg off the axial compression")
+        assert ang < 5, f"{m}elbow: gradient {ang:.2f} deg off the axial compression"
+        outside = slice(3 * W // 8, 5 * W // 8)  # stretched side
+        assert np.abs(h[:, outside]).max() < 1e-9, f"{m}elbow: wrinkles on the stretched side of the bend"
+        assert comp[:, inside].mean() > 0.1 and np.abs(h[:, inside]).std() > 0.3 * rho
 
 
 def check_frequency(ctx):
@@ -126,34 +146,65 @@ def check_glued_to_rest_pose_under_rigid_motion(ctx):
     mesh.GetPointsAttr().Set([Gf.Vec3f(*p) for p in moved])
     path = os.path.join(ctx.out_dir, "compress_moved.usda")
     stage.GetRootLayer().Export(path)
-    ctx.bake("moved", path, ["height"], res=[256, 256])
-    d = np.abs(_h(ctx, "moved") - _h(ctx, "compress")).max()
-    assert d < 1e-4 * RHO * 10, f"pattern moved with the mesh: max difference {d:.3g} (rho {RHO})"
+    for m, rho in MODES.items():
+        preset = "skin_elbow" if m else "skin"
+        ctx.bake(m + "moved", path, ["height"], res=[256, 256], args=["--preset", preset])
+        d = np.abs(_h(ctx, m + "moved") - _h(ctx, m + "compress")).max()
+        print(f"  {m or 'artist_'}moved: max difference {d:.3g} ({d / rho:.2g} rho)")
+        # the moved mesh's strain carries float rounding (positions 1.5 m from the origin: ~1e-4 of the strain);
+        # physical mode's amplitude grows as sqrt(eps - eps_cr) and its crease with eps, so it passes that rounding
+        # on a few times more than the artist's linear ramp: 5e-3 rho, still far below a moved pattern's ~rho
+        bound = (5e-3 if m else 1e-3) * rho
+        assert d < bound, f"{m}: pattern moved with the mesh: max difference {d:.3g} (rho {rho:.3g})"
+
+
+def _smoothness(h12, h13, h14, physical, rho):
+    """(step, bound on the step, 2nd difference, the pixels it is taken over) of three consecutive frames.
+
+    Artist: the response is a linear ramp from the threshold, so the 2nd difference is bounded everywhere and the
+    step by rho. Physical: the amplitude grows as sqrt(eps - eps_cr) from the critical strain (a bifurcation), so
+    where a pixel crosses it between the frames the 2nd difference equals the step (0 -> growing); there the bound
+    is that no frame changes by more than a quarter of the folds' height, and the 2nd difference is bounded where
+    the folds already stood at the first frame."""
+    d1, d2 = h13 - h12, h14 - h13
+    step = max(np.abs(d1).max(), np.abs(d2).max())
+    if not physical:
+        return step, 0.5 * rho, np.abs(d2 - d1).max(), step
+    folded = np.abs(h12) > 0.05 * rho
+    assert folded.sum() > 100, "no folds at the first frame"
+    step_f = max(np.abs(d1[folded]).max(), np.abs(d2[folded]).max())
+    return step, 0.25 * np.abs(h14).max(), np.abs(d2 - d1)[folded].max(), step_f
 
 
 def check_smooth_in_time(ctx):
-    h1, h12, h13, h14 = (_h(ctx, n) for n in ("elbow1", "elbow12", "elbow13", "elbow14"))
-    assert np.abs(h1).max() < 1e-9, "wrinkles at the rest frame"
-    d1, d2 = h13 - h12, h14 - h13
-    step = max(np.abs(d1).max(), np.abs(d2).max())
-    assert step < 0.5 * RHO, f"height jumps {step:.3g} between frames (rho {RHO})"
-    curvature = np.abs(d2 - d1).max()
-    assert curvature < 0.5 * step, f"frame-to-frame change is not smooth (2nd difference {curvature:.3g} vs {step:.3g})"
-    # the crests stay where they are: the frames are strongly correlated where wrinkles exist
-    m = np.abs(h14) > 0.2 * RHO
-    assert np.corrcoef(h13[m], h14[m])[0, 1] > 0.95
+    for m, rho in MODES.items():
+        h1, h12, h13, h14 = (_h(ctx, m + n) for n in ("elbow1", "elbow12", "elbow13", "elbow14"))
+        assert np.abs(h1).max() < 1e-9, f"{m}: wrinkles at the rest frame"
+        step, bound, curvature, ref_step = _smoothness(h12, h13, h14, bool(m), rho)
+        mask = np.abs(h14) > 0.2 * rho
+        r = np.corrcoef(h13[mask], h14[mask])[0, 1]
+        print(f"  {m or 'artist_'}elbow12-14: step {step / rho:.3f} rho (bound {bound / rho:.3f}), 2nd difference "
+              f"{curvature / ref_step:.3f} of the step, frame correlation {r:.3f} over {mask.sum()} px")
+        assert step > 0, f"{m}: no wrinkles growing over frames 12-14"
+        assert step < bound, f"{m}: height jumps {step:.3g} between frames (bound {bound:.3g})"
+        assert curvature < 0.5 * ref_step, \
+            f"{m}: frame-to-frame change is not smooth (2nd difference {curvature:.3g} vs {ref_step:.3g})"
+        # the crests stay where they are: the frames are strongly correlated where wrinkles exist
+        assert mask.sum() > 100 and r > 0.95, f"{m}: frames 13 and 14 correlate by {r:.3f}"
 
 
 def check_subdivision_removes_faceting(ctx):
     def jump(c):
         return np.percentile(np.concatenate([np.abs(np.diff(c, axis=1)).ravel(), np.abs(np.diff(c, axis=0)).ravel()]), 99)
 
-    smooth = jump(ctx.images["elbow25.compression"][..., 0])
-    cage = jump(ctx.images["cage25.compression"][..., 0])
-    print(f"  99th-percentile neighbour jump of eps_c: subdivided {smooth:.4f}, cage {cage:.4f}")
-    # bound: Catmull-Clark (2 levels) brings the per-pixel strain jumps to under 1/3 of the cage's
-    assert smooth < cage / 3, f"subdivision does not remove the faceting ({smooth:.4f} vs cage {cage:.4f})"
-    assert cage > 0.01, "the cage should show faceting"
+    # the strain that drives both response models (physical bakes included: the same analysis, any response)
+    for m in MODES:
+        smooth = jump(ctx.images[f"{m}elbow25.compression"][..., 0])
+        cage = jump(ctx.images[f"{m}cage25.compression"][..., 0])
+        print(f"  {m or 'artist_'}: 99th-percentile neighbour jump of eps_c: subdivided {smooth:.4f}, cage {cage:.4f}")
+        # bound: Catmull-Clark (2 levels) brings the per-pixel strain jumps to under 1/3 of the cage's
+        assert smooth < cage / 3, f"{m}: subdivision does not remove the faceting ({smooth:.4f} vs cage {cage:.4f})"
+        assert cage > 0.01, "the cage should show faceting"
 
 
 def check_filtering_fades_instead_of_aliasing(ctx):
@@ -162,26 +213,31 @@ def check_filtering_fades_instead_of_aliasing(ctx):
     Cycles' bake differentials span half a pixel (Blender passes 0.5/area barycentric derivatives), so the
     footprint of a 6-pixel bake covers about two wavelengths: far beyond what it can resolve.
     """
-    u = _h(ctx, "alias_unfiltered")
-    stds = [_h(ctx, n).std() for n in ("alias_24", "alias_12", "alias_filtered")]
-    print(f"  std at 24/12/6 px: {', '.join(f'{s:.3g}' for s in stds)}; unfiltered at 6 px {u.std():.3g}")
-    assert u.std() > 0.5 * RHO, "the unfiltered noise should alias at full amplitude"
-    assert stds[0] > stds[1] > stds[2], "variance does not fall as the footprint grows"
-    assert stds[2] < 0.02 * RHO, f"filtered height keeps {stds[2] / RHO:.3f} rho at 4 wavelengths per pixel"
+    for m, rho in MODES.items():
+        u = _h(ctx, m + "alias_unfiltered")
+        stds = [_h(ctx, m + n).std() for n in ("alias_24", "alias_12", "alias_filtered")]
+        print(f"  {m or 'artist_'}: std at 24/12/6 px: {', '.join(f'{s / rho:.3g}' for s in stds)} rho; "
+              f"unfiltered at 6 px {u.std() / rho:.3g} rho")
+        assert u.std() > 0.5 * rho, f"{m}: the unfiltered noise should alias at full amplitude"
+        assert stds[0] > stds[1] > stds[2], f"{m}: variance does not fall as the footprint grows"
+        assert stds[2] < 0.02 * rho, f"{m}: filtered height keeps {stds[2] / rho:.3f} rho at 4 wavelengths per pixel"
 
 
 def check_render_at_distance_matches_supersampled_reference(ctx):
     """A 1-sample render, filtered, against a 256-sample render of the unfiltered noise (the pixel mean)."""
-    for res in (48, 24):
-        ref = ctx.render(f"ref{res}", "plane_uniaxial_compress", "height", [res, res], 256, {"filter_width": 0})[..., 0]
-        filt = ctx.render(f"filt{res}", "plane_uniaxial_compress", "height", [res, res], 1)[..., 0]
-        unf = ctx.render(f"unf{res}", "plane_uniaxial_compress", "height", [res, res], 1, {"filter_width": 0})[..., 0]
-        m = ref != 0  # pixels the plane covers
-        rmse = lambda a: float(np.sqrt(np.mean((a[m] - ref[m]) ** 2)))  # noqa: E731
-        ratio = rmse(filt) / rmse(unf)
-        print(f"  {res}x{res} render: RMSE to 256-spp reference filtered {rmse(filt):.3g}, unfiltered "
-              f"{rmse(unf):.3g} (ratio {ratio:.2f})")
-        assert ratio < 0.5, f"filtered 1-spp render is not clearly closer to the reference (ratio {ratio:.2f})"
+    for m in MODES:
+        a = ["--preset", "skin_elbow" if m else "skin"]
+        for res in (48, 24):
+            sc = "plane_uniaxial_compress"
+            ref = ctx.render(f"{m}ref{res}", sc, "height", [res, res], 256, {"filter_width": 0}, args=a)[..., 0]
+            filt = ctx.render(f"{m}filt{res}", sc, "height", [res, res], 1, args=a)[..., 0]
+            unf = ctx.render(f"{m}unf{res}", sc, "height", [res, res], 1, {"filter_width": 0}, args=a)[..., 0]
+            cov = ref != 0  # pixels the plane covers
+            rmse = lambda x: float(np.sqrt(np.mean((x[cov] - ref[cov]) ** 2)))  # noqa: E731
+            ratio = rmse(filt) / rmse(unf)
+            print(f"  {m or 'artist_'}{res}x{res} render: RMSE to 256-spp reference filtered {rmse(filt):.3g}, "
+                  f"unfiltered {rmse(unf):.3g} (ratio {ratio:.2f})")
+            assert ratio < 0.5, f"{m}: filtered 1-spp render is not clearly closer to the reference (ratio {ratio:.2f})"
 
 
 def check_bump_normal(ctx):

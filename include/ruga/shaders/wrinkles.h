@@ -27,9 +27,10 @@
 
 void ruga_wrinkles_shade(
     point Pref, point st, string pref_space, string uv_source, string strain_model, string strain_measure,
-    float rho, float omega, string response_model, float film_thickness, float stiffness_ratio, float region,
-    float region_film_thickness, float region_stiffness_ratio, float region2, float region2_film_thickness,
-    float region2_stiffness_ratio, float crest_length, float crease,
+    float rho, float omega, string response_model, float film_thickness, float stiffness_ratio, int finite_strain,
+    float region, float region_film_thickness, float region_stiffness_ratio, float region2,
+    float region2_film_thickness, float region2_stiffness_ratio, float crest_length, float crease,
+    float fold_localisation, float localisation_onset,
     float compression_threshold, float full_compression, float response_gamma, float stretch_smoothing,
     float bandwidth, int impulses, int seed, string noise_space, float uv_scale, float filter_width,
     float micro_movement, float micro_speed, float frame_time, float base_roughness, float base_height,
@@ -81,16 +82,20 @@ void ruga_wrinkles_shade(
         fk[k] = 1.0; ak[k] = 1.0; var_k[k] = 0.0;
         if (wk <= 0.0)
             continue;
-        float f, amp, resp, s;
+        float f, f_grid, amp, resp, s, beta = 0.0;
         if (response == RUGA_RESPONSE_PHYSICAL) {
             float eps_cr, hf, rf;
             ruga_region_material(k, film_thickness, stiffness_ratio, region_film_thickness, region_stiffness_ratio,
                                  region2_film_thickness, region2_stiffness_ratio, hf, rf);
-            ruga_physical_response(hf, rf, d.compression, d.stretch, full_compression, stretch_smoothing, f, amp,
-                                   resp, eps_cr);
+            ruga_physical_response_finite(hf, rf, d.compression, d.stretch, full_compression, stretch_smoothing,
+                                          finite_strain, f, f_grid, amp, resp, eps_cr);
             s = ruga_fold_sharpness(d.compression, eps_cr / (1.0 - eps_cr), full_compression, crease);
+            beta = ruga_fold_localisation(max(d.compression, 0.0) / (1.0 + max(d.compression, 0.0)),
+                                          localisation_onset, fold_localisation);
+            amp *= ruga_fold_localised_gain(beta);
         } else {
             f = clamp(omega, 1e-3, 1e5);
+            f_grid = f;
             resp = ruga_wrinkle_response(d.compression, d.stretch, compression_threshold, full_compression,
                                          response_gamma, stretch_smoothing);
             amp = clamp(rho, 0.0, 1.0) * resp;
@@ -99,9 +104,9 @@ void ruga_wrinkles_shade(
         float gain;
         vector gq;
         ruga_gabor_params g;
-        float hk = ruga_fold_field(amp, f, s, bandwidth, float(impulses), seed, crest_length, uv_space ? 2 : 3, q,
-                                   dir, Dx(q), Dy(q), filter_width, micro_movement, frame_time * micro_speed, gq,
-                                   gain, g);
+        float hk = ruga_fold_field_localised(amp, f, f_grid, s, beta, bandwidth, float(impulses), seed, crest_length,
+                                             uv_space ? 2 : 3, q, dir, Dx(q), Dy(q), filter_width, micro_movement,
+                                             frame_time * micro_speed, gq, gain, g);
         h += wk * hk;
         hk2[k] = hk;
         grad_q += wk * gq;

@@ -111,35 +111,8 @@ float ruga_fold_critical_strain(float r)
     return 0.25 * x * x;
 }
 
-// Mean over theta of sqrt(b^2 cos^2 + a^2 sin^2) (an ellipse's perimeter / 2 pi), Ramanujan II.
-float ruga_ellipse_mean(float a, float b)
-{
-    float s = a + b;
-    float t = (a - b) / max(s, 1e-30);
-    float hh = t * t;
-    return 0.5 * s * (1.0 + 3.0 * hh / (10.0 + sqrt(4.0 - 3.0 * hh)));
-}
-
-// (4): sinusoid amplitude A (scene units) of a film of wavelength lambda (rest units), critical shortening
-// eps_cr, at shortening eps; 0 below eps_cr.
-float ruga_fold_amplitude(float eps, float eps_cr, float lambda)
-{
-    if (!(eps > eps_cr) || !(eps < 1.0))
-        return 0.0;
-    float c = (1.0 - eps) / (1.0 - eps_cr);
-    // ruga_ellipse_mean(a, c) increases with a from c (< 1) at a = c to >= (a + c)/2: the root is in [c, 2 - c]
-    float lo = c, hi = 2.0 - c;
-    for (int i = 0; i < 24; i++) {
-        float mid = 0.5 * (lo + hi);
-        if (ruga_ellipse_mean(mid, c) < 1.0)
-            lo = mid;
-        else
-            hi = mid;
-    }
-    float a = 0.5 * (lo + hi);
-    float kappa = sqrt(max(a * a - c * c, 0.0));
-    return kappa * lambda * (1.0 - eps_cr) / (2.0 * M_PI);
-}
+// (4), the sinusoid's amplitude in the inextensible limit, is the reference the Gaussian field below is checked
+// against: ruga_test_fold_amplitude in tests/shaders/include/ruga_test/helpers.h (tests/shaders/unit_folds).
 
 // The folds are a random field, not one sinusoid: its slopes are Gaussian (a Gaussian field's derivative is
 // Gaussian), and a Gaussian slope of the same rms takes up less length than a sinusoid's (Jensen: the arc is
@@ -223,14 +196,6 @@ void ruga_physical_response_finite(float h, float r, float eps_c, float eps_s, f
     float soft = 1.0 / (1.0 + max(smoothing, 0.0) * max(eps_s, 0.0));
     amp = isfinite(a) ? a * soft : 0.0;
     response = a_full > 0.0 ? amp / a_full : 0.0;
-}
-
-// The small-strain response (finite_strain off): f = f0.
-void ruga_physical_response(float h, float r, float eps_c, float eps_s, float full, float smoothing,
-                            output float f, output float amp, output float response, output float eps_cr)
-{
-    float f0;
-    ruga_physical_response_finite(h, r, eps_c, eps_s, full, smoothing, 0, f, f0, amp, response, eps_cr);
 }
 
 // ---------------------------------------------------------------------------------------------------------

@@ -139,23 +139,4 @@ float ruga_fold_field_localised(float amp, float f, float f_grid, float s, float
     return amp * gain * y;
 }
 
-float ruga_fold_field_carrier(float amp, float f, float f_grid, float s, float bandwidth, float impulses, int seed,
-                              float L, int dims, point q, vector dir, vector dqdx, vector dqdy, float filter_width,
-                              float micro_movement, float micro_time,
-                              output vector grad, output float gain, output ruga_gabor_params g)
-{
-    return ruga_fold_field_localised(amp, f, f_grid, s, 0.0, bandwidth, impulses, seed, L, dims, q, dir, dqdx, dqdy,
-                                     filter_width, micro_movement, micro_time, grad, gain, g);
-}
-
-// One fold field at one frequency f (carrier and grid alike).
-float ruga_fold_field(float amp, float f, float s, float bandwidth, float impulses, int seed, float L, int dims,
-                      point q, vector dir, vector dqdx, vector dqdy, float filter_width,
-                      float micro_movement, float micro_time,
-                      output vector grad, output float gain, output ruga_gabor_params g)
-{
-    return ruga_fold_field_carrier(amp, f, f, s, bandwidth, impulses, seed, L, dims, q, dir, dqdx, dqdy, filter_width,
-                                   micro_movement, micro_time, grad, gain, g);
-}
-
 #endif  // RUGA_NOISE_FOLDS_H

@@ -35,4 +35,34 @@ int ruga_test_metric_id(string name)
     return ruga_enum_index(name, "euclidean", "squared", "manhattan", "chebyshev", "minkowski");
 }
 
+// Mean over theta of sqrt(b^2 cos^2 + a^2 sin^2) (an ellipse's perimeter / 2 pi), Ramanujan II.
+float ruga_test_ellipse_mean(float a, float b)
+{
+    float s = a + b;
+    float t = (a - b) / max(s, 1e-30);
+    float hh = t * t;
+    return 0.5 * s * (1.0 + 3.0 * hh / (10.0 + sqrt(4.0 - 3.0 * hh)));
+}
+
+// (4): sinusoid amplitude A (scene units) of a film of wavelength lambda (rest units), critical shortening
+// eps_cr, at shortening eps; 0 below eps_cr.
+float ruga_test_fold_amplitude(float eps, float eps_cr, float lambda)
+{
+    if (!(eps > eps_cr) || !(eps < 1.0))
+        return 0.0;
+    float c = (1.0 - eps) / (1.0 - eps_cr);
+    // ruga_test_ellipse_mean(a, c) increases with a from c (< 1) at a = c to >= (a + c)/2: the root is in [c, 2 - c]
+    float lo = c, hi = 2.0 - c;
+    for (int i = 0; i < 24; i++) {
+        float mid = 0.5 * (lo + hi);
+        if (ruga_test_ellipse_mean(mid, c) < 1.0)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    float a = 0.5 * (lo + hi);
+    float kappa = sqrt(max(a * a - c * c, 0.0));
+    return kappa * lambda * (1.0 - eps_cr) / (2.0 * M_PI);
+}
+
 #endif  // RUGA_TEST_HELPERS_H

@@ -195,3 +195,25 @@ def jiang_rest_wavelength(h: float, r: float, eps_c):
     pose, shortened by sigma2 = 1 / (1 + eps_pre), so eps_pre = eps_c and lambda_rest = lambda_def (1 + eps_c)."""
     e = np.maximum(np.asarray(eps_c, dtype=np.float64), 0.0)
     return jiang_wavelength(h, r, e) * (1.0 + e)
+
+
+def st_gradient_agreement(h: np.ndarray, g: np.ndarray) -> list[tuple[str, float, float]]:
+    """A baked height (H, W) over st in [0, 1]^2 (row 0 at t near 1) against its baked analytic gradient
+    (H, W, >= 2: d/ds, d/dt): for each axis (name, correlation with central differences, 99th-percentile error as
+    a share of the central differences' range)."""
+    n = h.shape[0]
+    dhds = (h[:, 2:] - h[:, :-2]) * (n / 2.0)
+    dhdt = -(h[2:, :] - h[:-2, :]) * (n / 2.0)  # rows go down, t goes up
+    out = []
+    for name, a, b in (("d/ds", g[:, 1:-1, 0], dhds), ("d/dt", g[1:-1, :, 1], dhdt)):
+        r = float(np.corrcoef(a.ravel(), b.ravel())[0, 1])
+        out.append((name, r, float(np.percentile(np.abs(a - b), 99) / np.abs(b).max())))
+    return out
+
+
+def assert_st_gradient(h: np.ndarray, g: np.ndarray, min_r: float = 0.995, max_err: float = 0.05) -> None:
+    """The checks' form of :func:`st_gradient_agreement`: print both axes, fail (AssertionError) below min_r or
+    above max_err."""
+    for axis, r, err in st_gradient_agreement(h, g):
+        print(f"    {axis}: correlation with central differences {r:.5f}, 99th percentile error {err:.3g} of range")
+        assert r > min_r and err < max_err, f"{axis}: analytic gradient off the height's ({r:.5f}, {err:.3g})"

@@ -127,6 +127,37 @@ int ruga_gabor_impulse(int state, int s)
     return ruga_hash(state + (s + 1) * RUGA_HASH_STREAM);
 }
 
+// One impulse of the fold kernels (ruga_gabor3_folds / ruga_gabor2_folds): weight w = 2 u(hw) - 1, envelope
+// exp(k Q) (1 - Q/r^2)^2 at the elongated squared distance Q, carrier cos(2 pi f xd); accumulates the value and its
+// gradient (gq = grad Q / 2 = iL2 x + (1 - iL2) xd d), and with sub the half-frequency term of the negative-weight
+// kernels (msum, mgsum: the subharmonic, from the half angle).
+void ruga_gabor_accumulate(int hw, float Q, float xd, vector gq, vector d, float k, float rinv2, float w2pi, int sub,
+                           output float value, output vector gsum, output float msum, output vector mgsum)
+{
+    float w = 2.0 * ruga_hash_to_unit(hw) - 1.0;
+    float win = 1.0 - Q * rinv2;
+    float ew = w * exp(k * Q) * win;
+    float e = ew * win;
+    // e d(ln envelope)/dQ * 2 = 2 k e - 4 ew / r^2 (no division by win)
+    float ede = 2.0 * k * e - 4.0 * rinv2 * ew;
+    float ph = w2pi * xd;
+    float c, sn;
+    if (sub) {  // the subharmonic: the half angle, and the full one from it
+        float ch, sh;
+        sincos(0.5 * ph, sh, ch);
+        c = 2.0 * ch * ch - 1.0;
+        sn = 2.0 * sh * ch;
+        if (w < 0.0) {
+            msum += e * ch;
+            mgsum += (ede * ch) * gq - (e * 0.5 * w2pi * sh) * d;
+        }
+    } else {
+        sincos(ph, sn, c);
+    }
+    value += e * c;
+    gsum += (ede * c) * gq - (e * w2pi * sn) * d;
+}
+
 // 3D noise at p (domain units) with frequency direction d (unit); returns the normalised value and its
 // gradient with respect to p. d and -d give the same pattern.
 float ruga_gabor3_sub(ruga_gabor_params g, point p, vector d, int sub, output vector grad, output float sv,
@@ -177,29 +208,8 @@ float ruga_gabor3_sub(ruga_gabor_params g, point p, vector d, int sub, output ve
                     float Q = xd * xd + (x2 - xd * xd) * iL2;  // elongated: Q = x2 when L = 1
                     if (Q >= r2)
                         continue;
-                    float w = 2.0 * ruga_hash_to_unit(ruga_hash(h)) - 1.0;
-                    float win = 1.0 - Q * rinv2;
-                    float ew = w * exp(k * Q) * win;
-                    float e = ew * win;
-                    // e d(ln envelope)/dQ * 2 = 2 k e - 4 ew / r^2 (no division by win); grad Q / 2 = iL2 x + (1 - iL2) xd d
-                    float ede = 2.0 * k * e - 4.0 * rinv2 * ew;
-                    float ph = w2pi * xd;
-                    float c, sn;
-                    vector gq = iL2 * x + oL2 * xd * d;
-                    if (sub) {  // the subharmonic: the half angle, and the full one from it
-                        float ch, sh;
-                        sincos(0.5 * ph, sh, ch);
-                        c = 2.0 * ch * ch - 1.0;
-                        sn = 2.0 * sh * ch;
-                        if (w < 0.0) {
-                            msum += e * ch;
-                            mgsum += (ede * ch) * gq - (e * 0.5 * w2pi * sh) * d;
-                        }
-                    } else {
-                        sincos(ph, sn, c);
-                    }
-                    value += e * c;
-                    gsum += (ede * c) * gq - (e * w2pi * sn) * d;
+                    ruga_gabor_accumulate(ruga_hash(h), Q, xd, iL2 * x + oL2 * xd * d, d, k, rinv2, w2pi, sub, value,
+                                          gsum, msum, mgsum);
                 }
             }
         }
@@ -259,28 +269,8 @@ float ruga_gabor2_sub(ruga_gabor_params g, point p, vector d, int sub, output ve
                 float Q = xd * xd + (x2 - xd * xd) * iL2;
                 if (Q >= r2)
                     continue;
-                float w = 2.0 * ruga_hash_to_unit(ruga_hash(h)) - 1.0;
-                float win = 1.0 - Q * rinv2;
-                float ew = w * exp(k * Q) * win;
-                float e = ew * win;
-                float ede = 2.0 * k * e - 4.0 * rinv2 * ew;
-                float ph = w2pi * xd;
-                float c, sn;
-                vector gq = iL2 * vector(xx, xy, 0) + oL2 * xd * d2;
-                if (sub) {
-                    float ch, sh;
-                    sincos(0.5 * ph, sh, ch);
-                    c = 2.0 * ch * ch - 1.0;
-                    sn = 2.0 * sh * ch;
-                    if (w < 0.0) {
-                        msum += e * ch;
-                        mgsum += (ede * ch) * gq - (e * 0.5 * w2pi * sh) * d2;
-                    }
-                } else {
-                    sincos(ph, sn, c);
-                }
-                value += e * c;
-                gsum += (ede * c) * gq - (e * w2pi * sn) * d2;
+                ruga_gabor_accumulate(ruga_hash(h), Q, xd, iL2 * vector(xx, xy, 0) + oL2 * xd * d2, d2, k, rinv2, w2pi,
+                                      sub, value, gsum, msum, mgsum);
             }
         }
     }

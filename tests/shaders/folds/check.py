@@ -133,18 +133,7 @@ def check_profile_sharpens_into_creases(ctx):
 
 def check_gradient_is_the_heights(ctx):
     """height_gradient (d/ds, d/dt) against central differences of the baked height (st pixel 1/1024)."""
-    h = _h(ctx, "f8")
-    g = ctx.images["f8.height_gradient"].astype(np.float64)
-    n = h.shape[0]
-    dhds = (h[:, 2:] - h[:, :-2]) * (n / 2.0)
-    dhdt = -(h[2:, :] - h[:-2, :]) * (n / 2.0)  # rows go down, t goes up
-    gs, gt = g[:, 1:-1, 0], g[1:-1, :, 1]
-    for name, a, b in (("d/ds", gs, dhds), ("d/dt", gt, dhdt)):
-        r = np.corrcoef(a.ravel(), b.ravel())[0, 1]
-        scale = np.abs(b).max()
-        err = np.percentile(np.abs(a - b), 99) / scale
-        print(f"    {name}: correlation with central differences {r:.5f}, 99th percentile error {err:.3g} of range")
-        assert r > 0.995 and err < 0.05, f"{name}: analytic gradient off the height's ({r:.5f}, {err:.3g})"
+    R.assert_st_gradient(_h(ctx, "f8"), ctx.images["f8.height_gradient"].astype(np.float64))
 
 
 def check_footprint_filter(ctx):

@@ -123,16 +123,7 @@ def check_deepest_folds_take_the_length(ctx):
 
 
 def check_gradient_is_the_heights(ctx):
-    h = _h(ctx, "loc1_9")
-    g = ctx.images["loc1_9.height_gradient"].astype(np.float64)
-    n = h.shape[0]
-    dhds = (h[:, 2:] - h[:, :-2]) * (n / 2.0)
-    dhdt = -(h[2:, :] - h[:-2, :]) * (n / 2.0)
-    for name, a, b in (("d/ds", g[:, 1:-1, 0], dhds), ("d/dt", g[1:-1, :, 1], dhdt)):
-        r = np.corrcoef(a.ravel(), b.ravel())[0, 1]
-        err = np.percentile(np.abs(a - b), 99) / np.abs(b).max()
-        print(f"    {name}: correlation with central differences {r:.5f}, 99th percentile error {err:.3g} of range")
-        assert r > 0.995 and err < 0.05, f"{name}: analytic gradient off the height's ({r:.5f}, {err:.3g})"
+    R.assert_st_gradient(_h(ctx, "loc1_9"), ctx.images["loc1_9.height_gradient"].astype(np.float64))
 
 
 def check_footprint_filter(ctx):

@@ -4,11 +4,14 @@
 # ctest drives everything: one test per pytest module under tests/tools/, one per declarative test directory
 # under tests/shaders/ (proofs) and tests/regress/ (regression images), each run by tests/runner.py.
 
-# RUGA_THREADS=1: every Cycles render of a test runs on one thread, and each test declares PROCESSORS 1, so
-# `ctest -jN` keeps N renders on N cores instead of N all-core renders fighting over them. COST orders the
-# long tests first on a fresh build (ctest learns real costs after one run).
+# Resources: each test declares PROCESSORS 1 and its renders use every core (RUGA_THREADS unset). A test is
+# mostly serial Python (bpy start-up, scene building, NumPy checks) between short render bursts, so with
+# `ctest -j2` one test's render takes both cores while the other runs Python. Measured on 2 idle cores, the
+# warm suite (46 tests, -LE testshade): 580 s so, 641 s with one-thread renders (RUGA_THREADS=1, which keeps
+# the cores from being shared but leaves one idle in every serial phase). COST orders the long tests first on
+# a fresh build (ctest learns real costs after one run).
 set(RUGA_TEST_ENV "RUGA_BUILD_DIR=${CMAKE_BINARY_DIR}" "PYTHONPATH=${CMAKE_SOURCE_DIR}/tools"
-                  "PYTHONDONTWRITEBYTECODE=1" "RUGA_THREADS=1")
+                  "PYTHONDONTWRITEBYTECODE=1")
 set(RUGA_TEST_COSTS "tools/fuzz=600" "tools/fit=120" "shaders/deform_planes=110" "tools/robustness=90"
                     "shaders/binding=90" "shaders/micro_worley=90" "tools/bench=60")
 

@@ -332,7 +332,7 @@ class Session(BeautyMixin):
         sc.cycles.use_denoising = False
         sc.cycles.use_adaptive_sampling = False
         sc.cycles.seed = 0
-        if not threads:  # RUGA_THREADS: the test suite gives each test one core (tests/CMakeLists.txt)
+        if not threads:  # RUGA_THREADS: a default thread count for every session (0: all cores)
             try:
                 threads = max(0, int(os.environ.get("RUGA_THREADS", "0") or 0))
             except ValueError:

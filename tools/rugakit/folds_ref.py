@@ -217,3 +217,11 @@ def assert_st_gradient(h: np.ndarray, g: np.ndarray, min_r: float = 0.995, max_e
     for axis, r, err in st_gradient_agreement(h, g):
         print(f"    {axis}: correlation with central differences {r:.5f}, 99th percentile error {err:.3g} of range")
         assert r > min_r and err < max_err, f"{axis}: analytic gradient off the height's ({r:.5f}, {err:.3g})"
+
+
+def assert_filter_fades(filtered: np.ndarray, unfiltered: np.ndarray, eps: float, h: float, r: float) -> None:
+    """The footprint filter fades folds the pixel cannot resolve: the unfiltered bake carries folds (std above 0.3
+    of the square-root law's rms at shortening eps) and the filtered one keeps under 5 % of its std."""
+    u, f = unfiltered.std(), filtered.std()
+    assert u > 0.3 * sqrt_law_amplitude(eps, h, r) / np.sqrt(2), "unfiltered folds missing"
+    assert f < 0.05 * u, f"filtered std {f:.3g} vs unfiltered {u:.3g}"

@@ -138,9 +138,7 @@ def check_gradient_is_the_heights(ctx):
 
 def check_footprint_filter(ctx):
     """An 8 x 8 bake spans 25 mm pixels, six wavelengths: the filter fades the folds it cannot resolve."""
-    f, u = _h(ctx, "alias_filtered"), _h(ctx, "alias_unfiltered")
-    assert u.std() > 0.3 * R.sqrt_law_amplitude(0.3, H, RATIO) / np.sqrt(2), "unfiltered folds missing"
-    assert f.std() < 0.05 * u.std(), f"filtered std {f.std():.3g} vs unfiltered {u.std():.3g}"
+    R.assert_filter_fades(_h(ctx, "alias_filtered"), _h(ctx, "alias_unfiltered"), 0.3, H, RATIO)
 
 
 def check_region_mask(ctx):

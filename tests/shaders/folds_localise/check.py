@@ -127,6 +127,4 @@ def check_gradient_is_the_heights(ctx):
 
 
 def check_footprint_filter(ctx):
-    f, u = _h(ctx, "alias_filtered"), _h(ctx, "alias_unfiltered")
-    assert u.std() > 0.3 * R.sqrt_law_amplitude(0.4, H, RATIO) / np.sqrt(2), "unfiltered folds missing"
-    assert f.std() < 0.05 * u.std(), f"filtered std {f.std():.3g} vs unfiltered {u.std():.3g}"
+    R.assert_filter_fades(_h(ctx, "alias_filtered"), _h(ctx, "alias_unfiltered"), 0.4, H, RATIO)

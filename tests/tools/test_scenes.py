@@ -90,6 +90,8 @@ def test_scene_structure(repo: Path, name: str) -> None:
         assert (s1, s2) == pytest.approx((ref["sigma1"], ref["sigma2"]))
     elif name == "sphere_squash":
         assert samples == [1, 2]
+    elif name == "bend_rings":
+        assert samples == [] and (stage.GetStartTimeCode(), stage.GetEndTimeCode()) == (1, 1)
     elif name == "compress_sweep":  # frame k shortened by COMPRESS_SWEEP[k - 1] along x, from the file's points
         assert samples == list(range(1, len(S.COMPRESS_SWEEP) + 1))
         rest = np.array(pref.Get(), dtype=np.float64)
@@ -154,6 +156,24 @@ def test_plane_file_strain(repo: Path, name: str) -> None:
     bound = float32_bound(mesh)
     assert bound < 1e-4
     assert plane_errors(res, S.plane_analytic(name)) < bound
+
+
+def test_bend_rings_strain(repo: Path) -> None:
+    """bend_rings (the committed file): per triangle, the compression is radial about (0, -0.1) and 30 % (sigma2 =
+    0.7), the stretch along the rings rho'/rho at the triangle's centroid; written from the map's definition
+    (rho' = 0.1 + 0.7 (rho - 0.1), angles kept), to the triangles' own size (the map is not affine)."""
+    mesh = read_stage(scene_path(repo, "bend_rings")).meshes[0]
+    res, _ = triangle_strains(mesh)
+    vi, _ = mesh.triangles()
+    c = mesh.rest[vi].mean(axis=1)
+    rho = np.hypot(c[:, 0], c[:, 1] + S.BEND_CENTRE)
+    radial = np.stack([c[:, 0], c[:, 1] + S.BEND_CENTRE, 0 * rho], 1) / rho[:, None]
+    s1, s2 = principal(res)
+    along = (S.BEND_CENTRE + (1 - S.BEND_SHORTENING) * (rho - S.BEND_CENTRE)) / rho
+    h = S.BEND_SIDE / S.BEND_N
+    assert np.abs(s2 - (1 - S.BEND_SHORTENING)).max() < 0.01
+    assert np.abs(s1 - along).max() < 2 * h / rho.min()
+    assert np.degrees(np.arccos(np.abs((res["compression_dir"] * radial).sum(1)).clip(0, 1))).max() < 1.0
 
 
 @pytest.mark.parametrize("frame", [None, 1, 7.5, -3, 1000])

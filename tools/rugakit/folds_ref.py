@@ -114,6 +114,22 @@ def kernel_crest_half(bandwidth: float, L: float, f: float = 1.0, n: int = 601) 
     return 0.5 * (lo + hi)
 
 
+def kernel_rms_wavelength(bandwidth: float, L: float, n: int = 801) -> float:
+    """rms wavelength of a fold field over its carrier wavelength, 2 pi sqrt(E h^2 / E |grad h|^2) f: a sparse
+    convolution's power spectrum is its kernel's, so this is the windowed, elongated 2D Gabor kernel's
+    2 pi sqrt(Int g^2 / Int |grad g|^2) at f = 1, by direct integration (np.gradient on a fine grid). 1 for a
+    narrow band; a broad band (bandwidth 1: envelope spread a = 0.71 f) spreads power to higher |k|."""
+    t = 2.0 ** bandwidth
+    a = (t - 1) / (t + 1) * np.sqrt(np.pi / np.log(2))
+    r = np.sqrt(-np.log(0.05) / np.pi) / a
+    x = np.linspace(-r, r, n)
+    X, T = np.meshgrid(x, x * L)
+    Q = X ** 2 + T ** 2 / L ** 2
+    g = np.exp(-np.pi * a * a * Q) * np.clip(1 - Q / r ** 2, 0, None) ** 2 * np.cos(2 * np.pi * X)
+    gt, gx = np.gradient(g, (x[1] - x[0]) * L, x[1] - x[0])
+    return float(2 * np.pi * np.sqrt((g * g).sum() / (gx * gx + gt * gt).sum()))
+
+
 def gaussian_fold_rms(eps, h: float, r: float):
     """rms height of a Gaussian fold field (rest wavelength lambda) whose mean arc over the rest length is the
     film's (1 - eps_cr) while spanning (1 - eps): E sqrt(c^2 + kappa^2 Z^2) = 1 by SciPy's quad and brentq,
@@ -225,3 +241,29 @@ def assert_filter_fades(filtered: np.ndarray, unfiltered: np.ndarray, eps: float
     u, f = unfiltered.std(), filtered.std()
     assert u > 0.3 * sqrt_law_amplitude(eps, h, r) / np.sqrt(2), "unfiltered folds missing"
     assert f < 0.05 * u, f"filtered std {f:.3g} vs unfiltered {u:.3g}"
+
+
+def facet_seams(h: np.ndarray, face_index: np.ndarray) -> float:
+    """Height jumps where the baked UV image crosses an edge between mesh triangles, as a share of the height's
+    rms: the mean |5-point Laplacian| of the pixels with a 4-neighbour in another triangle, less that of the pixels
+    whose 5 x 5 neighbourhood lies in one triangle, over the height's standard deviation. A jump J across an edge
+    adds about |J| to the stencil of the pixels beside it, so this is roughly the mean jump over the rms; smooth
+    folds give ~0 (the strain, hence the fold direction, is constant per triangle: any change of direction
+    between triangles shows here). face_index: (H, W) triangle of each pixel (-1 outside), as
+    rugakit.reference.rasterize_uv returns it for the triangulation the renderer used."""
+    from scipy.ndimage import minimum_filter, maximum_filter
+
+    lap = np.zeros_like(h)
+    lap[1:-1, 1:-1] = np.abs(h[1:-1, 2:] + h[1:-1, :-2] + h[2:, 1:-1] + h[:-2, 1:-1] - 4.0 * h[1:-1, 1:-1])
+    f = face_index
+    inner = np.zeros(f.shape, dtype=bool)
+    inner[1:-1, 1:-1] = True
+    on = np.zeros(f.shape, dtype=bool)
+    on[1:-1, 1:-1] = ((f[1:-1, 2:] != f[1:-1, 1:-1]) | (f[1:-1, :-2] != f[1:-1, 1:-1])
+                      | (f[2:, 1:-1] != f[1:-1, 1:-1]) | (f[:-2, 1:-1] != f[1:-1, 1:-1]))
+    inside = f >= 0
+    for g in (f[1:-1, 2:], f[1:-1, :-2], f[2:, 1:-1], f[:-2, 1:-1]):
+        inside[1:-1, 1:-1] &= g >= 0
+    on &= inner & inside
+    same = (minimum_filter(f, size=5) == maximum_filter(f, size=5)) & (f >= 0) & inner
+    return float((lap[on].mean() - lap[same].mean()) / h[f >= 0].std())

@@ -469,6 +469,34 @@ def compress_sweep() -> Scene:
                  end=len(COMPRESS_SWEEP))
 
 
+#: bend_rings: the rest plane's side, the rings' centre below it (x = 0, y = -BEND_CENTRE) and the shortening
+BEND_SIDE = 0.1
+BEND_CENTRE = 0.1
+BEND_SHORTENING = 0.3
+BEND_N = 48
+
+
+def bend_deform(rest: np.ndarray, shortening: float = BEND_SHORTENING, centre: float = BEND_CENTRE) -> np.ndarray:
+    """bend_rings's map: polar coordinates (rho, phi) about (0, -centre), rho -> centre + (1 - e)(rho - centre),
+    phi kept. Radial and tangential directions stay principal (no shear): stretches 1 - e across the rings and
+    rho'/rho along them."""
+    x, y = rest[:, 0], rest[:, 1] + centre
+    rho = np.hypot(x, y)
+    scale = (centre + (1.0 - shortening) * (rho - centre)) / rho
+    return np.stack([x * scale, y * scale - centre, rest[:, 2]], axis=1)
+
+
+def bend_rings(n: int = BEND_N) -> Scene:
+    """0.1 m square plane, 48×48 quads (n), st spanning [0,1]², shortened 30 % along the radius of rings about
+    (0, −0.1) (rest radii 50-150 mm), angles kept: a compression field whose direction turns with position
+    (radial everywhere), for folds that must follow a curved field (issue #16: their crests are the rings).
+    Principal stretches at rest radius ρ: 0.7 across the rings (radial, the compression), ρ′/ρ along them,
+    ρ′ = 0.1 + 0.7 (ρ − 0.1) (1.3 at ρ = 50 mm, 1 at 100 mm, 0.9 at 150 mm)."""
+    mesh = _grid_plane(BEND_SIDE, BEND_SIDE, n)
+    mesh.points = bend_deform(mesh.rest)
+    return Scene(name="bend_rings", doc=bend_rings.__doc__ or "", meshes=[mesh])
+
+
 def _animated(mesh: SceneMesh, deform: Callable[[np.ndarray, float], np.ndarray]) -> SceneMesh:
     """Sample `deform` at every integer frame of ANIM_FRAMES."""
     mesh.samples = {f: deform(mesh.rest, f) for f in range(ANIM_FRAMES[0], ANIM_FRAMES[1] + 1)}
@@ -555,6 +583,7 @@ SCENES: dict[str, Callable[[], Scene]] = {
         plane_rigid,
         plane_nonconformal,
         compress_sweep,
+        bend_rings,
         elbow,
         elbow_cage,
         elbow_fine,

@@ -220,12 +220,18 @@ void ruga_region_weights(int physical, float region, float region2, output float
     w0 = max(1.0 - w1 - w2, 0.0);
 }
 
+// Value v_k of material k (0: the material above, 1: Region, 2: Region 2).
+float ruga_region_value(int k, float v0, float v1, float v2)
+{
+    return k == 0 ? v0 : (k == 1 ? v1 : v2);
+}
+
 // Material k's (film thickness, stiffness ratio) of the three above.
 void ruga_region_material(int k, float h0, float r0, float h1, float r1, float h2, float r2, output float h,
                           output float r)
 {
-    h = k == 0 ? h0 : (k == 1 ? h1 : h2);
-    r = k == 0 ? r0 : (k == 1 ? r1 : r2);
+    h = ruga_region_value(k, h0, h1, h2);
+    r = ruga_region_value(k, r0, r1, r2);
 }
 
 #endif  // RUGA_DEFORM_RESPONSE_H

@@ -28,8 +28,9 @@
 void ruga_wrinkles_shade(
     point Pref, point st, string pref_space, string uv_source, string strain_model, string strain_measure,
     float rho, float omega, string response_model, float film_thickness, float stiffness_ratio, int finite_strain,
-    float region, float region_film_thickness, float region_stiffness_ratio, float region2,
-    float region2_film_thickness, float region2_stiffness_ratio, float crest_length, float crease,
+    float region, float region_film_thickness, float region_stiffness_ratio, float region_bandwidth,
+    float region_crest_length, float region2, float region2_film_thickness, float region2_stiffness_ratio,
+    float region2_bandwidth, float region2_crest_length, float crest_length, float crease,
     float fold_localisation, float localisation_onset,
     float compression_threshold, float full_compression, float response_gamma, float stretch_smoothing,
     float bandwidth, int impulses, int seed, string noise_space, float uv_scale, float filter_width,
@@ -104,7 +105,10 @@ void ruga_wrinkles_shade(
         float gain;
         vector gq;
         ruga_gabor_params g;
-        float hk = ruga_fold_field_localised(amp, f, f_grid, s, beta, bandwidth, float(impulses), seed, crest_length,
+        // the fold kernel per material: each region has its own bandwidth and crest length (artist mode: k = 0)
+        float bw = ruga_region_value(k, bandwidth, region_bandwidth, region2_bandwidth);
+        float crest = ruga_region_value(k, crest_length, region_crest_length, region2_crest_length);
+        float hk = ruga_fold_field_localised(amp, f, f_grid, s, beta, bw, float(impulses), seed, crest,
                                              uv_space ? 2 : 3, q, dir, Dx(q), Dy(q), filter_width, micro_movement,
                                              frame_time * micro_speed, gq, gain, g);
         h += wk * hk;

@@ -15,7 +15,9 @@ import subprocess
 
 import numpy as np
 
+from rugakit import folds_ref as FR
 from rugakit import reference as R
+from rugakit.presets import load_presets
 from rugakit.usdmesh import read_stage
 from rugakit.paths import REPO_ROOT as REPO
 
@@ -354,12 +356,11 @@ def _spectral_peak(px, sel, lam0):
     return 1.0 / fs[np.argmax(power * fs)]
 
 
-#: (region, side of x) whose spectrum peak is not asserted: on the +x cheek at the smile the height's spectrum
-#: peaks at ~11 mm although its analytic gradient gives the cheek's 20 mm; the fold presets' long narrow-band
-#: kernel under a turning compression direction (at bandwidth 1, crest length 1 the peak is 20.6 mm): a defect
-#: of the fold field (include/ruga/noise/folds.h), not of the masks (there the height equals an all-cheek bake's);
-#: printed, reported in docs/face.md. Empty this when the fold field follows curved compression.
-PEAK_NOT_ASSERTED = {("cheek", 1)}
+#: (region, side of x) whose spectrum peak is not asserted. Empty since the cheek's kernel is the isotropic one
+#: (region2_bandwidth 1, region2_crest_length 1): with the forehead's long narrow-band kernel (0.3 / 1.25, reaching
+#: 110 mm at the cheek's 20 mm wavelength) the +x cheek's spectrum peaked at 11-13 mm, the per-triangle steps of
+#: the turning compression direction becoming seams (tests/shaders/folds_curved, docs/folds.md).
+PEAK_NOT_ASSERTED: set[tuple[str, int]] = set()
 
 
 def check_region_wavelengths_at_smile(ctx):
@@ -371,17 +372,27 @@ def check_region_wavelengths_at_smile(ctx):
     metric varies by 35 % around the mean the chart is made isometric at; the forehead skin the masks replace
     folds at half the cheek's wavelength and four times the eye corner's),
     and the rms frequency of the spectrum the shader sets up, from its analytic gradient, sqrt(E|grad h|^2 /
-    E h^2) / 2 pi (tolerance 7 %: the fold spectrum's second moment is within 0.4 % of 1/lambda^2, the envelope's
-    own slope adds a little). Without the masks (forehead skin everywhere) the rms wavelength is 10.1 mm on the
-    cheek."""
+    E h^2) / 2 pi, against the kernel's own (rugakit.folds_ref.kernel_rms_wavelength: 0.995 lambda for the eyes'
+    narrow band, 0.934 lambda for the cheek's bandwidth 1; tolerance 7 %, the envelope's own slope adds a
+    little). Without the masks (forehead skin everywhere) the rms wavelength is 10.1 mm on the cheek. The
+    kernels are the smile_regions bake's region parameters, which are the presets' (checked here)."""
     px = _region_pixels(ctx, "smile_regions")
     ax = np.abs(px["rest"][:, 0])
     z = px["rest"][:, 2]
     (x0, x1), _, (z0, z1) = CROWS_FEET
+    presets = load_presets()
+    bake = next(b for b in ctx.spec["bake"] if b["name"] == "smile_regions")["params"]
+    kernels = {}
+    for label, pre, pfx in (("cheek", "skin_cheek", "region2_"), ("eye corner", "skin_eyes", "region_")):
+        w = presets[pre]["ruga_wrinkles"]
+        for k in ("film_thickness", "stiffness_ratio", "bandwidth", "crest_length"):
+            assert bake[pfx + k] == w[k], f"smile_regions' {pfx + k} is not {pre}'s {k}"
+        kernels[label] = FR.kernel_rms_wavelength(w["bandwidth"], w["crest_length"])
     cases = (("cheek", px["r2"] > 0.99, _lambda(0.0012, 60.0), 0.25),
              ("eye corner", (px["r1"] > 0.99) & (ax >= x0) & (ax <= x1) & (z >= z0) & (z <= z1), _lambda(0.00015, 60.0),
               0.12))
     for label, region, lam0, tol in cases:
+        lam_rms = kernels[label] * lam0
         for side in (1, -1):
             sel = region & (np.sign(px["rest"][:, 0]) == side) & (px["amount"] > 0.05) & px["good"]
             assert sel.sum() > 500, f"{label} {side:+d}: only {sel.sum()} folded pixels"
@@ -389,11 +400,12 @@ def check_region_wavelengths_at_smile(ctx):
             rms = 2 * np.pi * np.sqrt((px["h"][sel] ** 2).sum() / (px["g"][sel] ** 2).sum())
             skip = (label, side) in PEAK_NOT_ASSERTED
             print(f"    smile, {label} (x {side:+d}): {sel.sum()} px, spectrum peak {peak * 1e3:.2f} mm"
-                  f"{' (not asserted: PEAK_NOT_ASSERTED)' if skip else ''}, rms wavelength {rms * 1e3:.2f} mm, "
-                  f"formula {lam0 * 1e3:.2f} mm")
+                  f"{' (not asserted: PEAK_NOT_ASSERTED)' if skip else ''}, rms wavelength {rms * 1e3:.2f} mm "
+                  f"(the kernel's {lam_rms * 1e3:.2f} mm), formula {lam0 * 1e3:.2f} mm")
             if not skip:
                 assert abs(peak / lam0 - 1) < tol, f"{label} {side:+d}: peak {peak * 1e3:.2f} mm vs {lam0 * 1e3:.2f} mm"
-            assert abs(rms / lam0 - 1) < 0.07, f"{label} {side:+d}: rms wavelength {rms * 1e3:.2f} mm vs {lam0 * 1e3:.2f} mm"
+            assert abs(rms / lam_rms - 1) < 0.07, \
+                f"{label} {side:+d}: rms wavelength {rms * 1e3:.2f} mm vs the kernel's {lam_rms * 1e3:.2f} mm"
 
 
 def check_bump_includes_the_masks_slope(ctx):
@@ -454,7 +466,8 @@ def check_every_region_reaches_the_roughness(ctx):
     compressed plane at 8 px (folds far below the pixel), region = 1 and region2 = 1 with the same material give
     the same, non-zero slope covariance (region2's was once left out of the bump-to-roughness)."""
     same = {"region_film_thickness": 0.0006, "region_stiffness_ratio": 60, "region2_film_thickness": 0.0006,
-            "region2_stiffness_ratio": 60}
+            "region2_stiffness_ratio": 60, "region_bandwidth": 0.3, "region2_bandwidth": 0.3,
+            "region_crest_length": 1.25, "region2_crest_length": 1.25}
     for name, mask in (("far_r1", {"region": 1}), ("far_r2", {"region2": 1})):
         ctx.bake(name, "compress_sweep", ["slope_covariance", "roughness"], res=[8, 8], frame=8,
                  params=dict(same, **mask), args=["--preset", "skin_elbow"])

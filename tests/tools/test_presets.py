@@ -31,6 +31,16 @@ def test_defaults_are_the_skin_preset(shader):
         assert default == pytest.approx(value), f"{shader}.{name}: default {default} but skin preset {value}"
 
 
+@pytest.mark.parametrize("prefix, preset", [("region_", "skin_eyes"), ("region2_", "skin_cheek")])
+def test_region_defaults_are_the_region_presets(prefix, preset):
+    """ruga_wrinkles' Region and Region 2 materials default to the skin_eyes and skin_cheek presets' (their help
+    says so; the add-on and USD materials use the defaults)."""
+    iface = _interface("ruga_wrinkles")
+    for key in ("film_thickness", "stiffness_ratio", "bandwidth", "crest_length"):
+        default = iface[prefix + key]["default"]
+        assert default == pytest.approx(PRESETS[preset]["ruga_wrinkles"][key]), (prefix + key, default)
+
+
 @pytest.mark.parametrize("preset", sorted(PRESETS))
 def test_presets_name_real_parameters_within_range(preset):
     assert PRESETS[preset].get("description"), f"preset {preset} has no description"

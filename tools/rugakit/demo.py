@@ -349,7 +349,7 @@ def fig5_face(out: str, w: int, h: int, spp: int) -> str:
     params = _wrinkle_params(wr, "skin_forehead")
     for prefix, preset in (("region_", "skin_eyes"), ("region2_", "skin_cheek")):
         phys = presets[preset]["ruga_wrinkles"]
-        for key in ("film_thickness", "stiffness_ratio"):
+        for key in ("film_thickness", "stiffness_ratio", "bandwidth", "crest_length"):  # each region's material
             params[prefix + key] = wr.coerce(prefix + key, phys[key])
     scene = FACE_REGIONS if os.path.exists(FACE_REGIONS) else FACE
     session = Session()

@@ -222,3 +222,58 @@ def test_negated_exemplar_is_one_minus_the_image():
     assert "negated" not in plain["textures"][0]
     # LBP's sign comparisons see the polarity: the leather-to-skin distances change
     assert plain["metrics"]["lbp"]["different_median"] != pytest.approx(negated["metrics"]["lbp"]["different_median"])
+
+
+def _toy_setup(tmp_path) -> "fit.FitSetup":
+    """A FitSetup over two float parameters whose evaluation is an analytic function (no renderer)."""
+    ex = tmp_path / "a.txt"
+    ex.write_text("exemplar")
+    dims = [fit.Dim("jitter", 0.0, 1.0), fit.Dim("furrow_profile", 0.0, 1.0)]
+    return fit.FitSetup(exemplars=[("a", str(ex))], shader="toy", iface=None, base={"jitter": 0.2, "furrow_profile": 0.2},
+                        preset_params={}, preset={}, preset_name="toy", dims=dims, config={"toy": 1},
+                        scales={"psd": (0.0, 1.0)}, report={}, train=["a"])
+
+
+def test_restarts_keep_the_best_of_every_search(tmp_path, monkeypatch):
+    """``--restarts``: restart 1 is the single search (same candidates, replayed from the log), restart r starts at
+    numpy's uniform draw from (seed, r), and the result is the best over all restarts. The landscape is a broad
+    local well at the start (loss 0.5 at its bottom) and a narrow global well (loss 0) centred on restart 2's start,
+    which neither the search from the start nor restart 3 reaches; psd is a loss, normalised here by (0, 1), so the objective is
+    the function's value."""
+    seed = 4
+    b = np.random.default_rng([seed, 1]).uniform(0.0, 1.0, 2)  # restart 2's start, drawn independently of fit.py
+
+    def landscape(p: dict) -> float:
+        x = np.array([p["jitter"], p["furrow_profile"]])
+        return float(min(0.5 + 2.0 * np.sum((x - 0.2) ** 2), 40.0 * np.sum((x - b) ** 2)))
+
+    calls = []
+
+    def fake_task(task):
+        calls.append(task["params"])
+        return {"key": task["key"], "values": {"a": {"psd": landscape(task["params"])}}, "seconds": 0.0}
+
+    monkeypatch.setattr(fit, "evaluate_task", fake_task)
+    fs = _toy_setup(tmp_path)
+    assert np.allclose(fit.restart_start(2, seed, 1), b)
+    log = fit.Log(str(tmp_path / "log.jsonl"))
+    one = fit.run_fit(fs, 3, 6, 0.1, seed, log, fit.Pool(1))
+    assert one["best"]["loss"] >= 0.5 and one["restarts"] == [one["best"]["loss"]]
+    assert one["evaluated"] == 1 + 3 * 6 and one["reused"] == 0
+    calls.clear()
+    three = fit.run_fit(fs, 3, 6, 0.1, seed, log, fit.Pool(1), restarts=3)
+    # restart 1 is the single search, every candidate from the log; restarts 2 and 3 are new (start + 3 x 6 each)
+    assert three["reused"] == 1 + 3 * 6 and three["evaluated"] == len(calls) == 2 * (1 + 3 * 6)
+    assert three["restarts"][0] == one["best"]["loss"] and len(three["restarts"]) == 3
+    assert three["best"]["loss"] == min(three["restarts"]) < 0.5  # the global well, found by restart 2
+    assert three["restarts"][1] == three["best"]["loss"] < three["restarts"][2]  # not merely the last restart's
+    starts = [e for e in log.entries.values() if e["label"].endswith("start") and e["label"] != "start"]
+    assert sorted(e["label"] for e in starts) == ["restart 2/3 start", "restart 3/3 start"]
+    for e in starts:
+        r = int(e["label"].split()[1].split("/")[0]) - 1
+        assert np.allclose(e["u"], np.random.default_rng([seed, r]).uniform(0.0, 1.0, 2))
+    # reproducible: the same call on a fresh log gives the same best, a rerun on the full log evaluates nothing
+    again = fit.run_fit(fs, 3, 6, 0.1, seed, fit.Log(str(tmp_path / "fresh.jsonl")), fit.Pool(1), restarts=3)
+    assert again["best"]["params"] == three["best"]["params"]
+    replay = fit.run_fit(fs, 3, 6, 0.1, seed, log, fit.Pool(1), restarts=3)
+    assert replay["evaluated"] == 0 and replay["best"]["params"] == three["best"]["params"]

@@ -10,7 +10,8 @@ different textures; an exemplar's loss is the mean over the trusted metrics, and
 (1 - w) mean + w worst of the exemplars' losses (``--worst-weight`` w). ``--leave-one-out`` also fits on all but
 one exemplar, for each, and scores the held-out one.
 CMA-ES (``cma``) searches the chosen parameters in [0, 1] coordinates (log-scaled where the shader's slider
-range spans decades) from ``--preset``. Candidates are baked in batch: each worker process (``--workers``,
+range spans decades) from ``--preset``; ``--restarts K`` runs K searches per fit and per fold (the first from the
+start, the others from seeded uniform points in the box) and keeps the best objective over them. Candidates are baked in batch: each worker process (``--workers``,
 default all cores) holds one renderer session and bakes many candidates. Every evaluation is appended to a JSONL
 log (``--log``); re-running with the same log replays the search without re-evaluating anything it holds. The
 best parameters are written as a presets.json entry (``-o``). Example::
@@ -497,13 +498,23 @@ def _progress(msg: str) -> None:
     print(f"ruga fit: {msg}", file=sys.stderr, flush=True)
 
 
+def restart_start(dims: int, seed: int, restart: int) -> list[float]:
+    """Restart ``restart``'s start point (restart >= 1): uniform in the [0, 1] box, drawn from (seed, restart) alone,
+    so the full fit and every leave-one-out fold start their restarts at the same points."""
+    return [float(x) for x in np.random.default_rng([seed, restart]).uniform(0.0, 1.0, dims)]
+
+
 def run_fit(fs: FitSetup, generations: int, popsize: int | None, sigma0: float, seed: int, log: Log,
-            pool: Any, preset_params: dict[str, Any] | None = None) -> dict[str, Any]:
+            pool: Any, preset_params: dict[str, Any] | None = None, restarts: int = 1) -> dict[str, Any]:
     """The CMA-ES loop: ask, evaluate what the log lacks (in parallel through ``pool.imap_unordered``), tell.
 
     The start point (the preset, with ``--start`` applied) is evaluated first, and ``preset_params`` (the plain
-    preset, when it differs from the start) beside it. Returns {"best", "start", "preset": log entries,
-    "evaluated": n new, "reused": n from the log, "generations": g}.
+    preset, when it differs from the start) beside it. With ``restarts`` > 1 the search runs that many times, each
+    with the full budget (``generations``): the first from the start point with CMA-ES seed ``seed`` (the search a
+    single run makes), restart r from a point drawn uniformly in the box (:func:`restart_start`) with seed
+    ``seed + r``; the best is the lowest objective over all of them (a multi-start: the objective is multimodal).
+    Returns {"best", "start", "preset": log entries, "evaluated": n new, "reused": n from the log,
+    "generations": g (summed over the restarts), "restarts": [each restart's best objective]}.
     """
     import cma
 
@@ -551,23 +562,38 @@ def run_fit(fs: FitSetup, generations: int, popsize: int | None, sigma0: float, 
     preset = None
     if preset_params is not None and fs.key(preset_params) != start["key"]:
         preset = batch([(preset_params, None)], "preset", track=False)[0]
-    opts = {"bounds": [0.0, 1.0], "seed": seed, "verbose": -9, "maxiter": generations}
-    if popsize:
-        opts["popsize"] = popsize
-    es = cma.CMAEvolutionStrategy(x0, sigma0, opts)
     gen = 0
-    while gen < generations and not es.stop():
-        us = [list(map(float, u)) for u in es.ask()]
-        entries = batch([(fs.params(u), u) for u in us], f"generation {gen + 1}/{generations}")
-        es.tell(us, [e["loss"] for e in entries])
-        gen += 1
-        _progress(f"generation {gen}/{generations}: best {best['loss']:.4f} (start {start['loss']:.4f}), "
-                  f"step {es.sigma:.3g}")
-    return {"best": best, "start": start, "preset": preset or start, "generations": gen, **counts}
+    bests = []
+    for r in range(max(1, restarts)):
+        tag = f"restart {r + 1}/{restarts} " if restarts > 1 else ""
+        xr = x0
+        if r > 0:
+            xr = restart_start(len(fs.dims), seed, r)
+            mine = batch([(fs.params(xr), xr)], f"{tag}start")[0]
+        else:
+            mine = start
+        opts = {"bounds": [0.0, 1.0], "seed": seed + r, "verbose": -9, "maxiter": generations}
+        if popsize:
+            opts["popsize"] = popsize
+        es = cma.CMAEvolutionStrategy(xr, sigma0, opts)
+        g = 0
+        while g < generations and not es.stop():
+            us = [list(map(float, u)) for u in es.ask()]
+            entries = batch([(fs.params(u), u) for u in us], f"{tag}generation {g + 1}/{generations}")
+            es.tell(us, [e["loss"] for e in entries])
+            g += 1
+            mine = min([mine, *entries], key=lambda e: e["loss"])
+            _progress(f"{tag}generation {g}/{generations}: best {best['loss']:.4f} (start {start['loss']:.4f}), "
+                      f"step {es.sigma:.3g}")
+        gen += g
+        bests.append(mine["loss"])
+        if restarts > 1:
+            _progress(f"{tag}done: its best {mine['loss']:.4f}, overall {best['loss']:.4f}")
+    return {"best": best, "start": start, "preset": preset or start, "generations": gen, "restarts": bests, **counts}
 
 
 def leave_one_out(fs: FitSetup, generations: int, popsize: int | None, sigma0: float, seed: int, log: Log,
-                  pool: Any) -> list[dict[str, Any]]:
+                  pool: Any, restarts: int = 1) -> list[dict[str, Any]]:
     """For each exemplar, the same fit on all the others; the fold's best scored on the held-out exemplar.
 
     Folds share the log with the full fit (an entry holds the values against every exemplar, so a candidate any
@@ -580,12 +606,12 @@ def leave_one_out(fs: FitSetup, generations: int, popsize: int | None, sigma0: f
     for held, _ in fs.exemplars:
         fold = dataclasses.replace(fs, train=[n for n in fs.train if n != held])
         _progress(f"leave-one-out: fitting on {', '.join(fold.train)}; {held} held out")
-        r = run_fit(fold, generations, popsize, sigma0, seed, log, pool)
+        r = run_fit(fold, generations, popsize, sigma0, seed, log, pool, restarts=restarts)
         best = r["best"]
         folds.append({"held_out": held, "train": fold.train, "train_loss": best["loss"],
                       "held_out_loss": exemplar_losses(best["values"], fs.scales)[held],
                       "held_out_metrics": normalised(best["values"][held], fs.scales), "params": best["params"],
-                      "evaluated": r["evaluated"], "reused": r["reused"]})
+                      "evaluated": r["evaluated"], "reused": r["reused"], "restarts": r["restarts"]})
     return folds
 
 
@@ -713,6 +739,10 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--popsize", type=int, default=None, help="candidates per generation (default: CMA-ES's 4+3ln(n))")
     p.add_argument("--sigma", type=float, default=0.2, help="initial step size in [0,1] coordinates (default 0.2)")
     p.add_argument("--seed", type=int, default=1, help="CMA-ES random seed (default 1)")
+    p.add_argument("--restarts", type=int, default=1,
+                   help="CMA-ES searches per fit (and per leave-one-out fold), each of --generations: the first from "
+                        "the start, the others from points drawn uniformly in the search box (seeded by --seed); the "
+                        "best objective over all of them is kept (default 1)")
     p.add_argument("--pattern-seeds", default=None,
                    help="comma-separated shader seeds to average each candidate over (default: the preset's)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
@@ -733,6 +763,8 @@ def run(args: argparse.Namespace) -> int:
         raise RugaError(f"--popsize {args.popsize}: expected >= 2")
     if not 0 < args.sigma <= 1:
         raise RugaError(f"--sigma {args.sigma}: expected 0 < sigma <= 1")
+    if args.restarts < 1:
+        raise RugaError(f"--restarts {args.restarts}: expected >= 1")
     if args.workers is not None and args.workers < 1:
         raise RugaError(f"--workers {args.workers}: expected >= 1")
     out_dir = os.path.dirname(os.path.abspath(args.out))
@@ -759,8 +791,9 @@ def _fit_and_report(args: argparse.Namespace, fs: FitSetup) -> int:
     t0 = time.perf_counter()
     pool = Pool(workers)
     try:
-        result = run_fit(fs, args.generations, args.popsize, args.sigma, args.seed, log, pool, fs.preset_params)
-        folds = leave_one_out(fs, args.generations, args.popsize, args.sigma, args.seed, log, pool) \
+        result = run_fit(fs, args.generations, args.popsize, args.sigma, args.seed, log, pool, fs.preset_params,
+                         args.restarts)
+        folds = leave_one_out(fs, args.generations, args.popsize, args.sigma, args.seed, log, pool, args.restarts) \
             if args.leave_one_out else []
     finally:
         pool.close()
@@ -786,6 +819,7 @@ def _fit_and_report(args: argparse.Namespace, fs: FitSetup) -> int:
                                    "trusted": fs.config["metrics"], "scales": fs.scales,
                                    "dims": [d.describe() for d in fs.dims], "evaluated": result["evaluated"],
                                    "reused": result["reused"], "generations": result["generations"],
+                                   "restarts": result["restarts"],
                                    "seconds": wall})
     return 0
 

@@ -89,20 +89,28 @@ def profile_moments(s: float) -> tuple[float, float, float]:
     return m, v, float((w * (y - m) ** 3).sum() / v ** 1.5)
 
 
-def kernel_crest_half(bandwidth: float, L: float, f: float = 1.0, n: int = 601) -> float:
-    """Lag along the crests (perpendicular to the frequency direction) at which the autocorrelation of the
-    windowed, elongated 2D Gabor kernel falls to one half, by direct 2D integration (domain units)."""
+def _windowed_kernel(bandwidth: float, L: float, f: float, n: int):
+    """The shader's windowed, elongated 2D Gabor kernel (include/ruga/noise/gabor.h) sampled on an n x n grid
+    over its support: (grid spacing across the crests, radius r, g(tau): the kernel shifted by tau along them;
+    the grid spacing along them is L times the first)."""
     t = 2.0 ** bandwidth
     a = f * (t - 1) / (t + 1) * np.sqrt(np.pi / np.log(2))
     r = np.sqrt(-np.log(0.05) / np.pi) / a
     x = np.linspace(-r, r, n)
     X, T = np.meshgrid(x, x * L)
 
-    def g(tau):
+    def g(tau: float = 0.0) -> np.ndarray:
         Q = X ** 2 + (T + tau) ** 2 / L ** 2
         return np.exp(-np.pi * a * a * Q) * np.clip(1 - Q / r ** 2, 0, None) ** 2 * np.cos(2 * np.pi * f * X)
 
-    g0 = g(0.0)
+    return x[1] - x[0], r, g
+
+
+def kernel_crest_half(bandwidth: float, L: float, f: float = 1.0, n: int = 601) -> float:
+    """Lag along the crests (perpendicular to the frequency direction) at which the autocorrelation of the
+    windowed, elongated 2D Gabor kernel falls to one half, by direct 2D integration (domain units)."""
+    _, r, g = _windowed_kernel(bandwidth, L, f, n)
+    g0 = g()
     norm = (g0 * g0).sum()
     lo, hi = 0.0, 2.0 * r * L
     for _ in range(40):
@@ -119,15 +127,10 @@ def kernel_rms_wavelength(bandwidth: float, L: float, n: int = 801) -> float:
     convolution's power spectrum is its kernel's, so this is the windowed, elongated 2D Gabor kernel's
     2 pi sqrt(Int g^2 / Int |grad g|^2) at f = 1, by direct integration (np.gradient on a fine grid). 1 for a
     narrow band; a broad band (bandwidth 1: envelope spread a = 0.71 f) spreads power to higher |k|."""
-    t = 2.0 ** bandwidth
-    a = (t - 1) / (t + 1) * np.sqrt(np.pi / np.log(2))
-    r = np.sqrt(-np.log(0.05) / np.pi) / a
-    x = np.linspace(-r, r, n)
-    X, T = np.meshgrid(x, x * L)
-    Q = X ** 2 + T ** 2 / L ** 2
-    g = np.exp(-np.pi * a * a * Q) * np.clip(1 - Q / r ** 2, 0, None) ** 2 * np.cos(2 * np.pi * X)
-    gt, gx = np.gradient(g, (x[1] - x[0]) * L, x[1] - x[0])
-    return float(2 * np.pi * np.sqrt((g * g).sum() / (gx * gx + gt * gt).sum()))
+    dx, _, g = _windowed_kernel(bandwidth, L, 1.0, n)
+    g0 = g()
+    gt, gx = np.gradient(g0, dx * L, dx)
+    return float(2 * np.pi * np.sqrt((g0 * g0).sum() / (gx * gx + gt * gt).sum()))
 
 
 def gaussian_fold_rms(eps, h: float, r: float):
@@ -258,12 +261,12 @@ def facet_seams(h: np.ndarray, face_index: np.ndarray) -> float:
     f = face_index
     inner = np.zeros(f.shape, dtype=bool)
     inner[1:-1, 1:-1] = True
-    on = np.zeros(f.shape, dtype=bool)
-    on[1:-1, 1:-1] = ((f[1:-1, 2:] != f[1:-1, 1:-1]) | (f[1:-1, :-2] != f[1:-1, 1:-1])
-                      | (f[2:, 1:-1] != f[1:-1, 1:-1]) | (f[:-2, 1:-1] != f[1:-1, 1:-1]))
-    inside = f >= 0
-    for g in (f[1:-1, 2:], f[1:-1, :-2], f[2:, 1:-1], f[:-2, 1:-1]):
-        inside[1:-1, 1:-1] &= g >= 0
-    on &= inner & inside
-    same = (minimum_filter(f, size=5) == maximum_filter(f, size=5)) & (f >= 0) & inner
+
+    def spread(footprint: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # min and max face over a footprint
+        return minimum_filter(f, footprint=footprint), maximum_filter(f, footprint=footprint)
+
+    lo, hi = spread(np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool))  # the Laplacian's stencil
+    on = (lo != hi) & (lo >= 0) & inner  # beside an edge, every stencil pixel inside the mesh
+    lo, hi = spread(np.ones((5, 5), dtype=bool))
+    same = (lo == hi) & (lo >= 0) & inner
     return float((lap[on].mean() - lap[same].mean()) / h[f >= 0].std())

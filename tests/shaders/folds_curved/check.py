@@ -137,8 +137,10 @@ def check_no_seams_between_triangles(ctx):
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(S.scene_text(fine_scene))
     ctx.bake("forehead96", path, ["height"], [1024, 1024], args=["--preset", "skin_forehead"])
-    seams = {name: R.facet_seams(_h(ctx, name), _triangles(_h(ctx, name).shape[0], coarse))
-             for name in ("bend", "cheek", "forehead48")}
+    seams = {}
+    for name in ("bend", "cheek", "forehead48"):
+        h = _h(ctx, name)
+        seams[name] = R.facet_seams(h, _triangles(h.shape[0], coarse))
     flat_mesh = S.plane_uniaxial_compress().meshes[0].meshdata()
     seams["flat"] = R.facet_seams(_h(ctx, "flat"), _triangles(512, flat_mesh))
     seams["forehead96"] = R.facet_seams(_h(ctx, "forehead96"), _triangles(1024, fine_scene.meshes[0].meshdata()))

@@ -277,3 +277,101 @@ def test_restarts_keep_the_best_of_every_search(tmp_path, monkeypatch):
     assert again["best"]["params"] == three["best"]["params"]
     replay = fit.run_fit(fs, 3, 6, 0.1, seed, log, fit.Pool(1), restarts=3)
     assert replay["evaluated"] == 0 and replay["best"]["params"] == three["best"]["params"]
+
+
+def _noisy(p: dict, seeds: list[int]) -> float:
+    """The finalists' landscape: a bowl (minimum 0 at (0.6, 0.4)) plus a ripple whose phase turns by 90 degrees per
+    pattern seed, averaged over ``seeds`` as Worker.evaluate averages its bakes. Over seeds 0-3 the four phases
+    cancel (sin + cos - sin - cos), so the objective over the pattern seeds 0, 1 and the finalist seeds 2, 3
+    together is the bowl alone; over 0, 1 or over 2, 3 alone it is the bowl +- 0.06 (sin + cos)."""
+    x = np.array([p["jitter"], p["furrow_profile"]])
+    bowl = float(np.sum((x - np.array([0.6, 0.4])) ** 2))
+    return bowl + float(np.mean([0.12 * math.sin(37.0 * x[0] + 23.0 * x[1] + s * math.pi / 2) for s in seeds]))
+
+
+def _bowl(p: dict) -> float:
+    return float((p["jitter"] - 0.6) ** 2 + (p["furrow_profile"] - 0.4) ** 2)
+
+
+def test_finalists_choose_again_on_more_seeds(tmp_path, monkeypatch):
+    """``--finalists N --finalist-seeds 2,3``: after the searches (both restarts), the N best distinct candidates by
+    the objective on the pattern seeds 0, 1 are evaluated on seeds 2, 3, and the lowest objective over all four
+    seeds wins. On :func:`_noisy` that objective is the noise-free bowl, so the winner must be the finalist nearest
+    (0.6, 0.4) by :func:`_bowl`, computed here from the parameters; the landscape is made so that the pick by seeds
+    0, 1 alone (the search's best) and the pick by seeds 2, 3 alone are both other candidates. The finalists are
+    checked against the log (the N lowest pattern-seed objectives of distinct candidates, recomputed from the
+    parameters), and the re-scoring is logged like any evaluation: a rerun bakes nothing, a stopped run resumes."""
+    seed, n, gens, pop = 11, 8, 3, 6
+    calls: list[tuple[dict, list[int]]] = []
+
+    def fake_task(task):
+        seeds = task["config"]["pattern_seeds"]
+        calls.append((task["params"], seeds))
+        return {"key": task["key"], "values": {"a": {"psd": _noisy(task["params"], seeds)}}, "seconds": 0.0}
+
+    monkeypatch.setattr(fit, "evaluate_task", fake_task)
+    import dataclasses
+
+    fs = dataclasses.replace(_toy_setup(tmp_path), config={"toy": 1, "pattern_seeds": [0, 1]})
+    plain_log = fit.Log(str(tmp_path / "plain.jsonl"))
+    plain = fit.run_fit(fs, gens, pop, 0.15, seed, plain_log, fit.Pool(1), restarts=2)
+    off = fit.run_fit(fs, gens, pop, 0.15, seed, fit.Log(None), fit.Pool(1), restarts=2, finalists=0,
+                      finalist_seeds=[2, 3])
+    assert plain["finalists"] is None and off["finalists"] is None and off["best"] == plain["best"]  # 0: off
+
+    log = fit.Log(str(tmp_path / "log.jsonl"))
+    calls.clear()
+    res = fit.run_fit(fs, gens, pop, 0.15, seed, log, fit.Pool(1), restarts=2, finalists=n, finalist_seeds=[2, 3])
+    assert res["restarts"] == plain["restarts"]  # the searches are untouched
+    rec = res["finalists"]
+    assert rec["pattern_seeds"] == [0, 1] and rec["seeds"] == [2, 3]
+    searched = [e for e in log.entries.values() if e["label"] != "finalists"]
+    finals = [e for e in log.entries.values() if e["label"] == "finalists"]
+    assert len(finals) == n == len(rec["candidates"]) and len(calls) == len(searched) + n
+    assert all(s == [2, 3] for _, s in calls[-n:]) and all(s == [0, 1] for _, s in calls[:-n])
+    # the finalists: the n lowest objectives on seeds 0, 1 among the distinct candidates of both restarts
+    by_pattern = sorted(searched, key=lambda e: _noisy(e["params"], [0, 1]))
+    assert [c["params"] for c in rec["candidates"]] == [e["params"] for e in by_pattern[:n]]
+    assert {e["label"].split(" generation")[0] for e in by_pattern[:n]} == {"restart 1/2", "restart 2/2"}  # both
+    for c in rec["candidates"]:
+        assert c["loss"] == pytest.approx(_noisy(c["params"], [0, 1]), abs=1e-12)
+        assert c["finalist_loss"] == pytest.approx(_noisy(c["params"], [2, 3]), abs=1e-12)
+        assert c["pooled_loss"] == pytest.approx(_bowl(c["params"]), abs=1e-12)
+    cands = [c["params"] for c in rec["candidates"]]
+    right = min(range(n), key=lambda i: _bowl(cands[i]))
+    by_finalist_seeds = min(range(n), key=lambda i: _noisy(cands[i], [2, 3]))
+    assert right != 0 and by_finalist_seeds != right  # the landscape discriminates the three rules
+    assert plain["best"]["params"] == cands[0]  # the search's own best is the pattern seeds' pick
+    assert rec["winner"] == right and res["best"]["params"] == cands[right]
+    assert res["best"]["loss"] == pytest.approx(_bowl(cands[right]), abs=1e-12)
+    assert res["best"]["seeds"] == [0, 1, 2, 3] and res["best"]["pattern_loss"] == rec["candidates"][right]["loss"]
+
+    # replay: nothing evaluated; a run stopped during the re-scoring resumes with the finalists it lacks
+    calls.clear()
+    again = fit.run_fit(fs, gens, pop, 0.15, seed, fit.Log(log.path), fit.Pool(1), restarts=2, finalists=n,
+                        finalist_seeds=[2, 3])
+    assert not calls and again["evaluated"] == 0 and again["finalists"] == rec and again["best"] == res["best"]
+    lines = (tmp_path / "log.jsonl").read_text().splitlines()
+    (tmp_path / "stopped.jsonl").write_text("\n".join(lines[:-3]) + "\n")  # the last 3 finalists not yet baked
+    calls.clear()
+    resumed = fit.run_fit(fs, gens, pop, 0.15, seed, fit.Log(str(tmp_path / "stopped.jsonl")), fit.Pool(1),
+                          restarts=2, finalists=n, finalist_seeds=[2, 3])
+    assert resumed["evaluated"] == len(calls) == 3 and all(s == [2, 3] for _, s in calls)
+    assert resumed["finalists"] == rec and resumed["best"]["params"] == res["best"]["params"]
+
+
+def test_finalist_seeds_errors(tmp_path):
+    """--finalist-seeds must be disjoint from the pattern seeds (the default: the preset's seed, 0 for skin) and
+    goes with --finalists N; all refused before any work."""
+    out = str(tmp_path / "f.json")
+    proc = tool("fit", SKIN, "--pattern-seeds", "0,1", "--finalists", "4", "--finalist-seeds", "2,1", "-o", out)
+    one_line_error(proc, "fit", "--finalist-seeds", "disjoint", "1")
+    proc = tool("fit", SKIN, "--finalists", "4", "--finalist-seeds", "0,5", "-o", out)
+    one_line_error(proc, "fit", "--finalist-seeds", "disjoint")
+    proc = tool("fit", SKIN, "--finalists", "4", "-o", out)
+    one_line_error(proc, "fit", "--finalists", "--finalist-seeds")
+    proc = tool("fit", SKIN, "--finalist-seeds", "2,3", "-o", out)
+    one_line_error(proc, "fit", "--finalist-seeds", "--finalists")
+    proc = tool("fit", SKIN, "--finalists", "4", "--finalist-seeds", "2,x", "-o", out)
+    one_line_error(proc, "fit", "--finalist-seeds", "integers")
+    assert os.listdir(tmp_path) == []

@@ -11,7 +11,10 @@ different textures; an exemplar's loss is the mean over the trusted metrics, and
 one exemplar, for each, and scores the held-out one.
 CMA-ES (``cma``) searches the chosen parameters in [0, 1] coordinates (log-scaled where the shader's slider
 range spans decades) from ``--preset``; ``--restarts K`` runs K searches per fit and per fold (the first from the
-start, the others from seeded uniform points in the box) and keeps the best objective over them. Candidates are baked in batch: each worker process (``--workers``,
+start, the others from seeded uniform points in the box) and keeps the best objective over them. ``--finalists N``
+then re-scores the fit's N best distinct candidates on other pattern seeds (``--finalist-seeds``) and keeps the best
+objective over both seed sets, for the full fit and every fold alike: a search's best is partly the luck of its
+seeds. Candidates are baked in batch: each worker process (``--workers``,
 default all cores) holds one renderer session and bakes many candidates. Every evaluation is appended to a JSONL
 log (``--log``); re-running with the same log replays the search without re-evaluating anything it holds. The
 best parameters are written as a presets.json entry (``-o``). Example::
@@ -242,18 +245,25 @@ class Worker:
 _WORKER: Worker | None = None
 
 
+def _session_config(config: dict[str, Any]) -> dict[str, Any]:
+    """What a :class:`Worker`'s session and references depend on: the configuration less its pattern seeds."""
+    return {k: v for k, v in config.items() if k != "pattern_seeds"}
+
+
 def evaluate_task(task: dict[str, Any]) -> dict[str, Any]:
-    """Evaluate one candidate: ``{"config", "key", "params"}`` -> ``{"key", "values", "seconds"}``.
+    """Evaluate one candidate: ``{"config", "key", "params"}`` -> ``{"key", "values", "seconds"}``, on the
+    configuration's pattern seeds.
 
     A plain function of picklable data with a per-process cached :class:`Worker`, so any process pool runs it:
     multiprocessing (``ruga fit --workers``), ``ray.util.multiprocessing.Pool`` or Dask's ``Client.map``
-    (docs/evaluation.md).
+    (docs/evaluation.md). Configurations that differ only in their pattern seeds (a fit's and its finalists')
+    share one worker.
     """
     global _WORKER
     t0 = time.perf_counter()
-    if _WORKER is None or _WORKER.config != task["config"]:
+    if _WORKER is None or _session_config(_WORKER.config) != _session_config(task["config"]):
         _WORKER = Worker(task["config"])
-    values = _WORKER.evaluate(task["params"])
+    values = _WORKER.evaluate(task["params"], task["config"]["pattern_seeds"])
     return {"key": task["key"], "values": values, "seconds": time.perf_counter() - t0}
 
 
@@ -367,6 +377,12 @@ class FitSetup:
     def key(self, params: dict[str, Any]) -> str:
         return _digest({"config": self.config_digest, "params": params})
 
+    def with_seeds(self, seeds: list[int | None]) -> "FitSetup":
+        """The same fit evaluated on other pattern seeds (its log keys differ: the seeds are in the configuration)."""
+        import dataclasses
+
+        return dataclasses.replace(self, config={**self.config, "pattern_seeds": list(seeds)})
+
     @property
     def config_digest(self) -> str:
         c = {k: v for k, v in self.config.items() if k not in ("threads", "exemplars", "shader")}
@@ -414,6 +430,11 @@ def setup(args: argparse.Namespace) -> FitSetup:
     base = dict(preset_params)
     if args.start:
         base.update(read_start(args.start, iface))
+    seeds = [int(s) for s in args.pattern_seeds.split(",")] if args.pattern_seeds else [None]
+    if args.finalist_seeds:
+        check_finalist_seeds(parse_seeds(args.finalist_seeds, "--finalist-seeds"),
+                             [base.get("seed", iface.inputs.get("seed", {}).get("default")) if s is None else s
+                              for s in seeds])
     prep = control.prep_from(args)
     if args.trusted:
         report = control.read_report(args.trusted)
@@ -430,7 +451,6 @@ def setup(args: argparse.Namespace) -> FitSetup:
     if not trusted:
         raise RugaError("the control group trusts none of the metrics: nothing to fit against")
     workers = max(1, args.workers or os.cpu_count() or 1)
-    seeds = [int(s) for s in args.pattern_seeds.split(",")] if args.pattern_seeds else [None]
     # the workers bake a private copy of the compiled shader: a rebuild during the fit cannot mix two binaries
     import shutil
     import tempfile
@@ -452,6 +472,26 @@ def setup(args: argparse.Namespace) -> FitSetup:
     }
     return FitSetup(exemplars, snapshot, iface, base, preset_params, presets[args.preset], args.preset, dims,
                     config, control_scales(report, trusted), report, [n for n, _ in exemplars], args.worst_weight)
+
+
+def parse_seeds(text: str, flag: str) -> list[int]:
+    """A comma-separated list of distinct integer shader seeds."""
+    try:
+        seeds = [int(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise RugaError(f"{flag} {text}: expected comma-separated integers") from None
+    if not seeds or len(set(seeds)) != len(seeds):
+        raise RugaError(f"{flag} {text}: expected distinct comma-separated integers")
+    return seeds
+
+
+def check_finalist_seeds(finalist: list[int], pattern: list[Any]) -> None:
+    """The finalists' seeds must be new realisations: none of them a pattern seed (``pattern``: the seeds the
+    candidates were chosen on, the preset's seed standing for the default)."""
+    shared = sorted(set(finalist) & {s for s in pattern if s is not None})
+    if shared:
+        raise RugaError(f"--finalist-seeds {','.join(map(str, finalist))}: seed(s) {','.join(map(str, shared))} "
+                        f"already among the pattern seeds ({','.join(map(str, pattern))}); they must be disjoint")
 
 
 def control_files(exemplars: list[str], texture: str, crop: int) -> list[tuple[str, str]]:
@@ -504,8 +544,17 @@ def restart_start(dims: int, seed: int, restart: int) -> list[float]:
     return [float(x) for x in np.random.default_rng([seed, restart]).uniform(0.0, 1.0, dims)]
 
 
+def pooled_values(parts: list[tuple[dict[str, dict[str, float]], int]]) -> dict[str, dict[str, float]]:
+    """Metric values over the union of disjoint seed sets from each set's (values, number of seeds): the means
+    weighted by the seed counts, i.e. what one :meth:`Worker.evaluate` over all the seeds averages."""
+    total = sum(n for _, n in parts)
+    first = parts[0][0]
+    return {name: {k: float(sum(v[name][k] * n for v, n in parts) / total) for k in first[name]} for name in first}
+
+
 def run_fit(fs: FitSetup, generations: int, popsize: int | None, sigma0: float, seed: int, log: Log,
-            pool: Any, preset_params: dict[str, Any] | None = None, restarts: int = 1) -> dict[str, Any]:
+            pool: Any, preset_params: dict[str, Any] | None = None, restarts: int = 1, finalists: int = 0,
+            finalist_seeds: list[int] | None = None) -> dict[str, Any]:
     """The CMA-ES loop: ask, evaluate what the log lacks (in parallel through ``pool.imap_unordered``), tell.
 
     The start point (the preset, with ``--start`` applied) is evaluated first, and ``preset_params`` (the plain
@@ -513,34 +562,39 @@ def run_fit(fs: FitSetup, generations: int, popsize: int | None, sigma0: float, 
     with the full budget (``generations``): the first from the start point with CMA-ES seed ``seed`` (the search a
     single run makes), restart r from a point drawn uniformly in the box (:func:`restart_start`) with seed
     ``seed + r``; the best is the lowest objective over all of them (a multi-start: the objective is multimodal).
-    Returns {"best", "start", "preset": log entries, "evaluated": n new, "reused": n from the log,
-    "generations": g (summed over the restarts), "restarts": [each restart's best objective]}.
+    With ``finalists`` N > 0 the best is then chosen again (:func:`rescore_finalists`): the N best distinct
+    candidates the searches evaluated are evaluated on ``finalist_seeds`` too, and the lowest objective over both
+    seed sets wins. Returns {"best", "start", "preset": log entries, "evaluated": n new, "reused": n from the log,
+    "generations": g (summed over the restarts), "restarts": [each restart's best objective], "finalists": the
+    re-scoring's record or None}.
     """
     import cma
 
     counts = {"evaluated": 0, "reused": 0}
     best: dict[str, Any] | None = None
+    searched: dict[str, dict[str, Any]] = {}  # every distinct candidate the searches evaluated, by key, in order
 
-    def batch(cands: list[tuple[dict[str, Any], list[float] | None]], label: str, track: bool = True
-              ) -> list[dict[str, Any]]:
-        """Log entries of the candidates (params, u), evaluating those the log lacks."""
+    def batch(cands: list[tuple[dict[str, Any], list[float] | None]], label: str, track: bool = True,
+              on: FitSetup = fs) -> list[dict[str, Any]]:
+        """Log entries of the candidates (params, u) under setup ``on`` (its pattern seeds), evaluating those the
+        log lacks; ``track``: candidates of the search (they may become its best)."""
         nonlocal best
         entries: dict[int, dict[str, Any]] = {}
         todo = {}
         for i, (p, u) in enumerate(cands):
-            k = fs.key(p)
+            k = on.key(p)
             hit = log.get(k)
             if hit is not None:  # the log's values; the loss is this objective's (a fold trains on fewer)
-                entries[i] = dict(hit, loss=fs.loss(hit["values"]))
+                entries[i] = dict(hit, loss=on.loss(hit["values"]))
                 counts["reused"] += 1
             elif k not in todo:
                 todo[k] = (i, p, u)
-        tasks = [{"config": fs.config, "key": k, "params": p} for k, (i, p, u) in todo.items()]
+        tasks = [{"config": on.config, "key": k, "params": p} for k, (i, p, u) in todo.items()]
         done = len(entries)
         for res in pool.imap_unordered(evaluate_task, tasks):
             i, p, u = todo[res["key"]]
             entry = {"key": res["key"], "label": label, "index": i, "u": None if u is None else [float(x) for x in u],
-                     "params": p, "values": res["values"], "loss": fs.loss(res["values"]),
+                     "params": p, "values": res["values"], "loss": on.loss(res["values"]),
                      "seconds": round(res["seconds"], 3)}
             log.add(entry)
             entries[i] = entry
@@ -550,11 +604,13 @@ def run_fit(fs: FitSetup, generations: int, popsize: int | None, sigma0: float, 
                 best = entry
             _progress(f"{label} [{done}/{len(cands)}] loss {entry['loss']:.4f}"
                       + (f"  best {best['loss']:.4f}" if best else "") + f"  ({res['seconds']:.1f} s)")
-        out = [entries.get(i) or dict(log.get(fs.key(p)), loss=fs.loss(log.get(fs.key(p))["values"]))
+        out = [entries.get(i) or dict(log.get(on.key(p)), loss=on.loss(log.get(on.key(p))["values"]))
                for i, (p, _) in enumerate(cands)]  # duplicates share one
         for e in out:
             if track and (best is None or e["loss"] < best["loss"]):
                 best = e
+            if track:
+                searched.setdefault(e["key"], e)
         return out
 
     x0 = [d.unit(fs.base[d.name]) for d in fs.dims]
@@ -589,16 +645,54 @@ def run_fit(fs: FitSetup, generations: int, popsize: int | None, sigma0: float, 
         bests.append(mine["loss"])
         if restarts > 1:
             _progress(f"{tag}done: its best {mine['loss']:.4f}, overall {best['loss']:.4f}")
-    return {"best": best, "start": start, "preset": preset or start, "generations": gen, "restarts": bests, **counts}
+    finals = None
+    if finalists > 0:
+        best, finals = rescore_finalists(fs, list(searched.values()), finalists, list(finalist_seeds or []),
+                                         lambda cands, setup: batch(cands, "finalists", track=False, on=setup))
+    return {"best": best, "start": start, "preset": preset or start, "generations": gen, "restarts": bests,
+            "finalists": finals, **counts}
+
+
+def rescore_finalists(fs: FitSetup, searched: list[dict[str, Any]], n: int, seeds: list[int],
+                      evaluate: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Choose a fit's best again on more pattern seeds: the ``n`` best of the distinct candidates its searches
+    evaluated (``searched``: log entries, lowest objective on the pattern seeds first; ties in evaluation order)
+    are evaluated on ``seeds`` (``evaluate(cands, setup)``: run_fit's logged batch, under ``fs.with_seeds(seeds)``)
+    and the one with the lowest objective over the pattern and finalist seeds together (:func:`pooled_values`) wins.
+
+    Returns (the winner: its log entry with the pooled values and objective, ``pattern_loss``, ``finalist_loss``
+    and ``seeds``; the record: the seeds, each finalist's keys, parameters and three objectives, the winner's
+    index).
+    """
+    ranked = sorted(searched, key=lambda e: e["loss"])[:n]
+    on = fs.with_seeds(seeds)
+    rescored = evaluate([(e["params"], e["u"]) for e in ranked], on)
+    pattern_seeds = list(fs.config["pattern_seeds"])
+    rows = []
+    for e, r in zip(ranked, rescored):
+        values = pooled_values([(e["values"], len(pattern_seeds)), (r["values"], len(seeds))])
+        rows.append({"key": e["key"], "finalist_key": r["key"], "label": e["label"], "params": e["params"],
+                     "loss": e["loss"], "finalist_loss": r["loss"], "pooled_loss": fs.loss(values), "values": values})
+    win = min(range(len(rows)), key=lambda i: rows[i]["pooled_loss"])
+    w = rows[win]
+    _progress(f"finalists on seeds {','.join(map(str, seeds))}: winner {win + 1}/{len(rows)}, objective "
+              f"{w['pooled_loss']:.4f} over both seed sets ({w['loss']:.4f} on the pattern seeds, "
+              f"the search's best {rows[0]['loss']:.4f} -> {rows[0]['pooled_loss']:.4f})")
+    winner = dict(ranked[win], values=w["values"], loss=w["pooled_loss"], pattern_loss=w["loss"],
+                  finalist_loss=w["finalist_loss"], seeds=pattern_seeds + list(seeds))
+    record = {"pattern_seeds": pattern_seeds, "seeds": list(seeds), "winner": win,
+              "candidates": [{k: v for k, v in r.items() if k != "values"} for r in rows]}
+    return winner, record
 
 
 def leave_one_out(fs: FitSetup, generations: int, popsize: int | None, sigma0: float, seed: int, log: Log,
-                  pool: Any, restarts: int = 1) -> list[dict[str, Any]]:
+                  pool: Any, restarts: int = 1, finalists: int = 0,
+                  finalist_seeds: list[int] | None = None) -> list[dict[str, Any]]:
     """For each exemplar, the same fit on all the others; the fold's best scored on the held-out exemplar.
 
     Folds share the log with the full fit (an entry holds the values against every exemplar, so a candidate any
     fold already baked is reused; its loss is recomputed for the fold's training set). The held-out exemplar's
-    values never enter the fold's objective.
+    values never enter the fold's objective (nor its finalists' choice).
     """
     import dataclasses
 
@@ -606,12 +700,14 @@ def leave_one_out(fs: FitSetup, generations: int, popsize: int | None, sigma0: f
     for held, _ in fs.exemplars:
         fold = dataclasses.replace(fs, train=[n for n in fs.train if n != held])
         _progress(f"leave-one-out: fitting on {', '.join(fold.train)}; {held} held out")
-        r = run_fit(fold, generations, popsize, sigma0, seed, log, pool, restarts=restarts)
+        r = run_fit(fold, generations, popsize, sigma0, seed, log, pool, restarts=restarts, finalists=finalists,
+                    finalist_seeds=finalist_seeds)
         best = r["best"]
         folds.append({"held_out": held, "train": fold.train, "train_loss": best["loss"],
                       "held_out_loss": exemplar_losses(best["values"], fs.scales)[held],
                       "held_out_metrics": normalised(best["values"][held], fs.scales), "params": best["params"],
-                      "evaluated": r["evaluated"], "reused": r["reused"], "restarts": r["restarts"]})
+                      "evaluated": r["evaluated"], "reused": r["reused"], "restarts": r["restarts"],
+                      **({"finalists": r["finalists"]} if r["finalists"] else {})})
     return folds
 
 
@@ -745,6 +841,11 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
                         "best objective over all of them is kept (default 1)")
     p.add_argument("--pattern-seeds", default=None,
                    help="comma-separated shader seeds to average each candidate over (default: the preset's)")
+    p.add_argument("--finalists", type=int, default=0, metavar="N",
+                   help="after a fit's searches (and each fold's), evaluate its N best distinct candidates on "
+                        "--finalist-seeds too and keep the best objective over both seed sets (default 0: off)")
+    p.add_argument("--finalist-seeds", default=None, metavar="S[,S]",
+                   help="comma-separated shader seeds for --finalists, none of them a pattern seed")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--log", default=None, help="resumable JSONL log (default: none)")
     p.add_argument("--trusted", metavar="REPORT.json", help="use this control report instead of running the control group")
@@ -767,6 +868,12 @@ def run(args: argparse.Namespace) -> int:
         raise RugaError(f"--restarts {args.restarts}: expected >= 1")
     if args.workers is not None and args.workers < 1:
         raise RugaError(f"--workers {args.workers}: expected >= 1")
+    if args.finalists < 0:
+        raise RugaError(f"--finalists {args.finalists}: expected >= 0")
+    if args.finalists and not args.finalist_seeds:
+        raise RugaError(f"--finalists {args.finalists} needs --finalist-seeds")
+    if args.finalist_seeds and not args.finalists:
+        raise RugaError("--finalist-seeds is used only with --finalists N (N > 0)")
     out_dir = os.path.dirname(os.path.abspath(args.out))
     if not os.path.isdir(out_dir):
         raise RugaError(f"{args.out}: cannot write: directory {out_dir} does not exist")
@@ -791,10 +898,11 @@ def _fit_and_report(args: argparse.Namespace, fs: FitSetup) -> int:
     t0 = time.perf_counter()
     pool = Pool(workers)
     try:
+        finalist_seeds = parse_seeds(args.finalist_seeds, "--finalist-seeds") if args.finalists else None
         result = run_fit(fs, args.generations, args.popsize, args.sigma, args.seed, log, pool, fs.preset_params,
-                         args.restarts)
-        folds = leave_one_out(fs, args.generations, args.popsize, args.sigma, args.seed, log, pool, args.restarts) \
-            if args.leave_one_out else []
+                         args.restarts, args.finalists, finalist_seeds)
+        folds = leave_one_out(fs, args.generations, args.popsize, args.sigma, args.seed, log, pool, args.restarts,
+                              args.finalists, finalist_seeds) if args.leave_one_out else []
     finally:
         pool.close()
     wall = time.perf_counter() - t0
@@ -820,6 +928,7 @@ def _fit_and_report(args: argparse.Namespace, fs: FitSetup) -> int:
                                    "dims": [d.describe() for d in fs.dims], "evaluated": result["evaluated"],
                                    "reused": result["reused"], "generations": result["generations"],
                                    "restarts": result["restarts"],
+                                   **({"finalists": result["finalists"]} if result["finalists"] else {}),
                                    "seconds": wall})
     return 0
 
@@ -836,7 +945,8 @@ def format_tables(fs: FitSetup, result: dict[str, Any], baselines: dict[str, dic
         losses = exemplar_losses(entry["values"], fs.scales)
         return f"{label:34s} {fs.loss(entry['values']):9.4f}  " + " ".join(f"{losses[n]:{width}.4f}" for n in names)
 
-    lines.append(row(f"fitted ({out_name})", result["best"]))
+    seeds = result["best"].get("seeds")  # a finalists' winner: scored over the pattern and finalist seeds
+    lines.append(row(f"fitted ({out_name})" + (f", seeds {','.join(map(str, seeds))}" if seeds else ""), result["best"]))
     if result["preset"] is not result["start"]:
         lines.append(row(f"start ({start_name or 'preset, rounded'})", result["start"]))
     lines.append(row(f"preset '{preset}'", result["preset"]))

@@ -1,0 +1,110 @@
+# SPDX-License-Identifier: BSD-3-Clause
+# Copyright Contributors to the Ruga Project.
+"""Score a ``ruga fit --leave-one-out --json`` summary on pattern seeds of one's choosing, with the ruler of
+``tests/tools/test_fitted_presets.py`` (its ``scoring`` fixture: the control group over the whole set, one renderer
+holding every exemplar, the baselines each at its best scale per exemplar), and write the tables as JSON.
+
+Each fold's parameters are scored on its held-out region (as ``test_leave_one_out_beats_every_baseline`` does),
+the full fit on all five regions beside the shipped ``skin`` preset; every loss is the mean over one seed triple.
+The baselines are generated images of a fixed realisation (``fit.baseline_images``), so they do not depend on
+the pattern seeds. Run (a measurement, not a test; it bakes 3 patches per candidate per seed triple)::
+
+    FIT_SUMMARY=build/fit/skin256f10_summary.json FIT_OUT=build/fit/held_out.json FIT_SEEDS=5-7,20-22,23-25 \\
+    RUGA_BUILD_DIR=build PYTHONPATH=tools build/venv/bin/python -m pytest -q -s -p no:cacheprovider \\
+        data/fit/score_held_out.py
+
+``FIT_COMPARE`` (optional): more records to score the same way, ``LABEL=PATH[:KEY]`` comma-separated, where KEY
+names the record's entry holding {region: params} of the folds and {"full": params} (``rescored_finalists``)
+or, without KEY, the record's ``leave_one_out`` list and ``fitted`` params.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from typing import Any
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(os.path.dirname(HERE))
+for p in (os.path.join(REPO, "tools"), os.path.join(REPO, "tests", "tools")):
+    if p not in sys.path:
+        sys.path.insert(0, p)
+
+from rugakit.bpyenv import ensure_bpy_site  # noqa: E402
+
+ensure_bpy_site()
+
+from rugakit import fit  # noqa: E402
+from rugakit.presets import load_presets  # noqa: E402
+from test_fitted_presets import BASELINES, SKINS, _table, scoring  # noqa: E402,F401  (the test's fixture)
+
+
+def _seed_sets(text: str) -> list[list[int]]:
+    """``5-7,20-22`` -> [[5, 6, 7], [20, 21, 22]]."""
+    out = []
+    for item in text.split(","):
+        lo, _, hi = item.partition("-")
+        out.append(list(range(int(lo), int(hi or lo) + 1)))
+    return out
+
+
+def _record(path: str, key: str | None) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
+    """(full fit params, {held-out region: fold params}) from a summary or a committed record."""
+    with open(path, encoding="utf-8") as fh:
+        rec = json.load(fh)
+    if key:
+        folds = {n: p for n, p in rec[key].items() if n not in ("full", "about")}
+        return rec[key]["full"], folds
+    full = rec["best"]["params"] if "best" in rec else rec["fitted"]
+    stems = {os.path.splitext(os.path.basename(p))[0]: n for n, p in SKINS.items()}  # ruga fit names them by stem
+    return full, {stems.get(f["held_out"], f["held_out"]): f["params"] for f in rec["leave_one_out"]}
+
+
+def test_score_held_out(scoring):
+    summary = os.environ["FIT_SUMMARY"]
+    seed_sets = _seed_sets(os.environ.get("FIT_SEEDS", "5-7"))
+    records = {"finalists": (summary, None)}
+    for item in filter(None, os.environ.get("FIT_COMPARE", "").split(",")):
+        label, _, rest = item.partition("=")
+        path, _, key = rest.partition(":")
+        records[label] = (path, key or None)
+    shipped = load_presets()["skin"]["ruga_microstructure"]
+    names = list(SKINS)
+    baselines = {n: {fam: {"variant": scoring["baselines"][n][fam]["variant"],
+                           "loss": scoring["baselines"][n][fam]["loss"]} for fam in BASELINES} for n in names}
+    cache: dict[str, dict[str, float]] = {}
+
+    def losses(params: dict[str, Any], seeds: list[int]) -> dict[str, float]:
+        k = json.dumps([params, seeds], sort_keys=True)
+        if k not in cache:
+            cache[k] = scoring["losses"](params, seeds)
+        return cache[k]
+
+    t0 = time.perf_counter()
+    out: dict[str, Any] = {"baselines": baselines, "seed_sets": seed_sets, "records": {}, "shipped": {}}
+    for seeds in seed_sets:
+        tag = f"{seeds[0]}-{seeds[-1]}"
+        ship = losses(shipped, seeds)
+        out["shipped"][tag] = {"losses": ship, "objective": fit.set_loss(ship, names, 0.5)}
+        for label, (path, key) in records.items():
+            full, folds = _record(path, key)
+            assert sorted(folds) == sorted(names), (label, sorted(folds))
+            held = {n: losses(p, seeds)[n] for n, p in folds.items()}
+            whole = losses(full, seeds)
+            verdict = {n: {fam: held[n] < baselines[n][fam]["loss"] for fam in BASELINES} for n in names}
+            r = out["records"].setdefault(label, {"path": os.path.relpath(path, REPO), "key": key, "seeds": {}})
+            r["seeds"][tag] = {"fold_held_out": held, "fold_beats": verdict,
+                               "every_fold_beats_every_baseline": all(all(v.values()) for v in verdict.values()),
+                               "full_fit": whole, "full_fit_objective": fit.set_loss(whole, names, 0.5)}
+            print(f"\n{label}, seeds {tag}")
+            print(_table({"fold fit (held out)": held, "full fit": whole, "shipped skin": ship,
+                          **{fam: {n: baselines[n][fam]["loss"] for n in names} for fam in BASELINES}}, names))
+            print(f"objective (0.5 mean + 0.5 worst): full fit {fit.set_loss(whole, names, 0.5):.4f}, shipped "
+                  f"{fit.set_loss(ship, names, 0.5):.4f}; every fold beats every baseline: "
+                  f"{r['seeds'][tag]['every_fold_beats_every_baseline']}")
+    out["trusted"] = scoring["report"]["trusted"]
+    out["seconds"] = round(time.perf_counter() - t0, 1)
+    with open(os.environ["FIT_OUT"], "w", encoding="utf-8") as fh:
+        json.dump(out, fh, indent=1)

@@ -76,11 +76,13 @@ def test_trusted_metrics_over_the_whole_set(scoring):
     assert len(rep["trusted"]) >= 2, rep["trusted"]
 
 
-NOT_YET = ("issue #15's leave-one-out proof does not hold for this fit (20 generations of 10, pattern seeds 0 and 1, "
-           "256 px): on unseen seeds the folds that did not see the forehead or the left scalp lose to Voronoi F1 there "
-           "(0.96 vs 0.74, 0.74 vs 0.51; the three others win). A multi-start (ruga fit --restarts 4, measured, not "
-           "shipped) fixes the forehead fold (0.59) but not the left scalp's (0.54 vs 0.505); docs/evaluation.md, "
-           "'Fitted presets', has the tables; strict, so it fails once it passes")
+NOT_YET = ("issue #15's leave-one-out proof does not hold for the shipped fit's procedure (one CMA-ES search per fit, "
+           "20 generations of 10, pattern seeds 0 and 1, 256 px): on unseen seeds the folds that did not see the forehead "
+           "or the left scalp lose to Voronoi F1 there (0.96 vs 0.74, 0.74 vs 0.51; the three others win). Four searches "
+           "with re-scored finalists (ruga fit --restarts 4 --finalists 10 --finalist-seeds 2,3) win on all five, also on "
+           "seeds 20-25, but their full fit is a folded-warp pattern that looks less like skin and is not shipped "
+           "(data/fit/skin_fit_finalists.json); docs/evaluation.md, 'Searching harder', has the tables; strict, so it "
+           "fails once it passes")
 
 
 @pytest.mark.xfail(strict=True, reason=NOT_YET)

@@ -11,7 +11,7 @@ the pattern seeds. Run (a measurement, not a test; it bakes 3 patches per candid
 
     FIT_SUMMARY=build/fit/skin256f10_summary.json FIT_OUT=build/fit/held_out.json FIT_SEEDS=5-7,20-22,23-25 \\
     RUGA_BUILD_DIR=build PYTHONPATH=tools build/venv/bin/python -m pytest -q -s -p no:cacheprovider \\
-        data/fit/score_held_out.py
+        tests/tools/held_out_scores.py
 
 ``FIT_COMPARE`` (optional): more records to score the same way, ``LABEL=PATH[:KEY]`` comma-separated, where KEY
 names the record's entry holding {region: params} of the folds and {"full": params} (``rescored_finalists``)

@@ -9,6 +9,8 @@
 - ``sweep_rho_omega.png``: the wrinkle height over a rho x omega grid, for lookdev;
 - ``fig2_layers.png``: close-up of the mesostructure (dynamic wrinkles) with the microstructure layered on (Fig. 2);
 - ``fig3_stages.png``: the composition stages of the skin pattern (Fig. 3);
+- ``fig3_exemplars.png``: the fitted skin and leather presets beside their exemplars, at the same texel;
+- ``fit_candidates.png``: the skin scans, the shipped fit and the skin fits measured but not shipped (issue #15);
 - ``fig4_materials.png``: the four materials — skin, leather, rubber, gold — on the bent elbow (Fig. 4);
 - ``fig5_face.png``: the real face (ICT-FaceKit, data/ict_face) neutral, surprised and smiling, without and
   with Ruga's physical folds (forehead skin; the eye corners and the cheeks painted as periorbital and cheek
@@ -24,6 +26,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import sys
@@ -258,34 +261,91 @@ def exemplar_sheet(out: str, size: int = 192) -> str:
     from .harness import Session, ShaderInterface
     from .presets import load_presets
     from .sheet import contact_sheet, save_image
-    from .control import CREASES_BRIGHT, load_exemplar
-    from .texstats import Prep, display
+    from .texstats import Prep
 
     prep = Prep(highpass=8.0, scale=1)
-    data = DATA_DIR
     session = Session()
     session.load_stage(fit.patch_stage(size, EXEMPLAR_TEXEL))
     iface = ShaderInterface.load("ruga_microstructure")
     presets = load_presets()
     tiles, labels = [], []
     for preset, files in (("skin", SKIN_EXEMPLARS), ("leather", LEATHER_EXEMPLARS)):
-        for f in files:
-            img = load_exemplar(os.path.join(data, f), f in CREASES_BRIGHT)  # as the fit reads it
-            y0, x0 = (img.shape[0] - size) // 2, (img.shape[1] - size) // 2
-            tiles.append(display(prep.apply(img[y0:y0 + size, x0:x0 + size], f)))
-            stem = os.path.splitext(f)[0].replace("_disp", "")
-            labels.append(f"{stem.replace('_roughness', '')}, negated" if f in CREASES_BRIGHT else stem)
+        t, l = _exemplar_tiles(files, size, prep)
+        tiles += t
+        labels += l
         params = presets[preset]["ruga_microstructure"]
-        for seed in range(len(files)):
-            session.set_shader(iface, {k: iface.coerce(k, v) for k, v in {**params, "seed": seed}.items()})
-            img = session.bake("micro_height", size, size)[..., 0].astype(np.float64)
-            tiles.append(display(prep.apply(img, preset)))
-            labels.append(f"'{preset}' preset, seed {seed}")
+        tiles += _preset_tiles(session, iface, params, len(files), size, prep, preset)
+        labels += [f"'{preset}' preset, seed {seed}" for seed in range(len(files))]
     path = os.path.join(out, "fig3_exemplars.png")
     side = size * EXEMPLAR_TEXEL * 1e3
     save_image(contact_sheet(tiles, labels, len(SKIN_EXEMPLARS),
                              f"Fitted presets beside their exemplars, {side:.0f} mm patches at 0.12 mm per pixel "
                              "(high-passed, standardised)"), path)
+    return path
+
+
+def _exemplar_tiles(files: tuple[str, ...], size: int, prep: Any) -> tuple[list[np.ndarray], list[str]]:
+    """The central ``size`` px of each exemplar in data/ as the fit reads it (leather maps negated), preprocessed by
+    ``prep`` and shown over +-3 standard deviations, with their labels."""
+    from .control import CREASES_BRIGHT, load_exemplar
+    from .texstats import display
+
+    tiles, labels = [], []
+    for f in files:
+        img = load_exemplar(os.path.join(DATA_DIR, f), f in CREASES_BRIGHT)
+        y0, x0 = (img.shape[0] - size) // 2, (img.shape[1] - size) // 2
+        tiles.append(display(prep.apply(img[y0:y0 + size, x0:x0 + size], f)))
+        stem = os.path.splitext(f)[0].replace("_disp", "")
+        labels.append(f"{stem.replace('_roughness', '')}, negated" if f in CREASES_BRIGHT else stem)
+    return tiles, labels
+
+
+def _preset_tiles(session: Any, iface: Any, params: dict[str, Any], n: int, size: int, prep: Any,
+                  name: str) -> list[np.ndarray]:
+    """micro_height of ``params`` on the session's patch for pattern seeds 0..n-1, preprocessed like the exemplars."""
+    from .texstats import display
+
+    tiles = []
+    for seed in range(n):
+        session.set_shader(iface, {k: iface.coerce(k, v) for k, v in {**params, "seed": seed}.items()})
+        img = session.bake("micro_height", size, size)[..., 0].astype(np.float64)
+        tiles.append(display(prep.apply(img, name)))
+    return tiles
+
+
+#: Skin fits measured and not shipped (docs/evaluation.md, "Searching harder"): (label, record, extra values).
+#: The finalists fit is shown as it would ship, with the literature octave at 0.17 mm plateaus.
+REJECTED_FITS = (("finalists fit", "skin_fit_finalists.json", {"cell_octaves": 2, "cell_lacunarity": 28.4, "cell_gain": 0.35}),
+                 ("bounded fit", "skin_fit_bounded.json", {}))
+
+
+def fit_candidates_sheet(out: str, size: int = 192) -> str:
+    """Four skin exemplars, the shipped skin preset and the skin fits measured but not shipped (REJECTED_FITS),
+    each baked on a ``size`` px patch at the scans' texel for pattern seeds 0-3, preprocessed as the fit sees them."""
+    from . import fit
+    from .harness import Session, ShaderInterface
+    from .presets import load_presets
+    from .sheet import contact_sheet, save_image
+    from .texstats import Prep
+
+    prep = Prep(highpass=8.0, scale=1)
+    session = Session()
+    session.load_stage(fit.patch_stage(size, EXEMPLAR_TEXEL))
+    iface = ShaderInterface.load("ruga_microstructure")
+    shipped = load_presets()["skin"]["ruga_microstructure"]
+    files = SKIN_EXEMPLARS[:4]
+    tiles, labels = _exemplar_tiles(files, size, prep)
+    fits = [("shipped 'skin'", shipped)]
+    for label, record, extra in REJECTED_FITS:
+        with open(os.path.join(DATA_DIR, "fit", record), encoding="utf-8") as fh:
+            fits.append((label, {**shipped, **json.load(fh)["fitted"], **extra}))
+    for label, params in fits:
+        tiles += _preset_tiles(session, iface, params, len(files), size, prep, label)
+        labels += [f"{label}, seed {seed}" for seed in range(len(files))]
+    path = os.path.join(out, "fit_candidates.png")
+    save_image(contact_sheet(tiles, labels, len(files), "Skin scans, the shipped fit and two fits not shipped, "
+                             f"{size * EXEMPLAR_TEXEL * 1e3:.0f} mm at 0.12 mm per pixel (high-passed 8 px, standardised)"),
+               path)
     return path
 
 
@@ -510,6 +570,8 @@ def run(args: argparse.Namespace) -> int:
         written.append(fig3(out, 256 // k))
         _log("Fig. 3b: the fitted presets beside their exemplars")
         written.append(exemplar_sheet(out))
+        _log("the skin fits measured and not shipped")
+        written.append(fit_candidates_sheet(out))
     _log("rho x omega sweep")
     written.append(sweep(out, 160 // k))
     _log("Fig. 6: folds over the shortening")

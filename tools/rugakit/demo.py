@@ -257,16 +257,12 @@ def exemplar_sheet(out: str, size: int = 192) -> str:
     the exemplars' 0.12 mm texel (pattern seeds 0, 1, ...), every tile preprocessed alike (the fit's high-pass of
     8 px, standardised) and shown over +-3 standard deviations. The leather roughness maps are shown as the fit
     reads them, height = 1 - roughness (creases low)."""
-    from . import fit
-    from .harness import Session, ShaderInterface
     from .presets import load_presets
     from .sheet import contact_sheet, save_image
     from .texstats import Prep
 
     prep = Prep(highpass=8.0, scale=1)
-    session = Session()
-    session.load_stage(fit.patch_stage(size, EXEMPLAR_TEXEL))
-    iface = ShaderInterface.load("ruga_microstructure")
+    session, iface = _micro_patch(size)
     presets = load_presets()
     tiles, labels = [], []
     for preset, files in (("skin", SKIN_EXEMPLARS), ("leather", LEATHER_EXEMPLARS)):
@@ -282,6 +278,17 @@ def exemplar_sheet(out: str, size: int = 192) -> str:
                              f"Fitted presets beside their exemplars, {side:.0f} mm patches at 0.12 mm per pixel "
                              "(high-passed, standardised)"), path)
     return path
+
+
+def _micro_patch(size: int) -> tuple[Any, Any]:
+    """A renderer session holding a flat ``size`` px patch at the scans' texel, and ruga_microstructure's interface:
+    where the microstructure sheets bake their tiles."""
+    from . import fit
+    from .harness import Session, ShaderInterface
+
+    session = Session()
+    session.load_stage(fit.patch_stage(size, EXEMPLAR_TEXEL))
+    return session, ShaderInterface.load("ruga_microstructure")
 
 
 def _exemplar_tiles(files: tuple[str, ...], size: int, prep: Any) -> tuple[list[np.ndarray], list[str]]:
@@ -322,16 +329,12 @@ REJECTED_FITS = (("finalists fit", "skin_fit_finalists.json", {"cell_octaves": 2
 def fit_candidates_sheet(out: str, size: int = 192) -> str:
     """Four skin exemplars, the shipped skin preset and the skin fits measured but not shipped (REJECTED_FITS),
     each baked on a ``size`` px patch at the scans' texel for pattern seeds 0-3, preprocessed as the fit sees them."""
-    from . import fit
-    from .harness import Session, ShaderInterface
     from .presets import load_presets
     from .sheet import contact_sheet, save_image
     from .texstats import Prep
 
     prep = Prep(highpass=8.0, scale=1)
-    session = Session()
-    session.load_stage(fit.patch_stage(size, EXEMPLAR_TEXEL))
-    iface = ShaderInterface.load("ruga_microstructure")
+    session, iface = _micro_patch(size)
     shipped = load_presets()["skin"]["ruga_microstructure"]
     files = SKIN_EXEMPLARS[:4]
     tiles, labels = _exemplar_tiles(files, size, prep)
@@ -352,8 +355,6 @@ def fit_candidates_sheet(out: str, size: int = 192) -> str:
 def _scan_beside_preset(res: int) -> list[np.ndarray]:
     """Fig. 3's last two tiles: 1 cm of the forehead scan and the skin preset's micro_height baked on a flat 1 cm
     patch at the scan's texel (83 px of 0.12 mm), both high-passed and standardised alike, shown at ``res`` px."""
-    from . import fit
-    from .harness import Session, ShaderInterface
     from .presets import load_presets
     from .texstats import Prep, display, load_grey
 
@@ -361,9 +362,7 @@ def _scan_beside_preset(res: int) -> list[np.ndarray]:
     prep = Prep(highpass=8.0, scale=1)
     scan = load_grey(os.path.join(DATA_DIR, SKIN_EXEMPLARS[0]))
     y0, x0 = (scan.shape[0] - n) // 2, (scan.shape[1] - n) // 2
-    session = Session()
-    session.load_stage(fit.patch_stage(n, EXEMPLAR_TEXEL))
-    iface = ShaderInterface.load("ruga_microstructure")
+    session, iface = _micro_patch(n)
     params = load_presets()["skin"]["ruga_microstructure"]
     session.set_shader(iface, {k: iface.coerce(k, v) for k, v in params.items()})
     bake = session.bake("micro_height", n, n)[..., 0].astype(np.float64)

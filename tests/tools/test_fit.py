@@ -197,6 +197,10 @@ def test_fit_errors(tmp_path):
     one_line_error(proc, "fit", "velvet")
     proc = tool("fit", SKIN, "--negate", "leather", "-o", out)
     one_line_error(proc, "fit", "--negate", "leather")
+    proc = tool("fit", SKIN, "--capture", "jpeg:900", "-o", out)
+    one_line_error(proc, "fit", "jpeg:900", "1..100")
+    proc = tool("fit", SKIN, "--capture", "chin=jpeg:90", "-o", out)
+    one_line_error(proc, "fit", "--capture", "chin", "not an exemplar")
     proc = tool("fit", SKIN, "-o", str(tmp_path / "no" / "f.json"))
     one_line_error(proc, "fit", "does not exist")
     bad = tmp_path / "start.json"
@@ -222,6 +226,36 @@ def test_negated_exemplar_is_one_minus_the_image():
     assert "negated" not in plain["textures"][0]
     # LBP's sign comparisons see the polarity: the leather-to-skin distances change
     assert plain["metrics"]["lbp"]["different_median"] != pytest.approx(negated["metrics"]["lbp"]["different_median"])
+
+
+def test_capture_applies_to_the_named_exemplars():
+    """``--capture`` items: without a name every exemplar, later items override earlier ones, ``none`` removes; the
+    references then compare a candidate as each exemplar's recording would have stored it (and the others share
+    the plain features)."""
+    from rugakit.texstats import Capture, Prep, compare_features, features_of, select_metrics
+
+    names = ["skin", "leather"]
+    jpeg = Capture(bits=8, jpeg=90).as_dict()
+    assert fit.parse_captures(["jpeg:90"], names, 8.0) == {"skin": jpeg, "leather": jpeg}
+    assert fit.parse_captures(["jpeg:90", "leather=none"], names, 8.0) == {"skin": jpeg}
+    assert fit.parse_captures(["skin,leather=8bit", "skin=jpeg:90"], names, 8.0) == {
+        "skin": jpeg, "leather": Capture(bits=8).as_dict()}
+    leather = os.path.join(DATA, "leather037_roughness_512.png")
+    config = {"exemplars": [["skin", SKIN], ["leather", leather]], "prep": {"highpass": 8.0, "scale": 2},
+              "metrics": ["psd", "lbp"], "capture": {"skin": jpeg}}
+    refs = fit.References(config)
+    img = np.random.default_rng(0).normal(size=(128, 128))
+    got = refs.compare(img, "noise")
+    metrics, prep = select_metrics(["psd", "lbp"]), Prep()
+    cap = Capture(**jpeg)
+    skin_ref = features_of(prep.apply(control.load_exemplar(SKIN)), metrics)
+    want_skin = compare_features(skin_ref, features_of(prep.apply(cap.apply(img, cap.band(control.load_exemplar(SKIN)))),
+                                                       metrics), metrics)
+    leather_ref = features_of(prep.apply(control.load_exemplar(leather)), metrics)
+    want_leather = compare_features(leather_ref, features_of(prep.apply(img), metrics), metrics)
+    assert got == {"skin": want_skin, "leather": want_leather}
+    plain = fit.References({**config, "capture": {}}).compare(img, "noise")
+    assert plain["leather"] == got["leather"] and plain["skin"] != got["skin"]
 
 
 def _toy_setup(tmp_path) -> "fit.FitSetup":

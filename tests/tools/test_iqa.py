@@ -6,6 +6,7 @@ of synthetic noises with known spectra, identical inputs (perfect scores) and pi
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -198,3 +199,85 @@ def test_errors_are_one_line_and_leave_outputs_alone(tmp_path):
     one_line_error(proc, "iqa", "h.png", "does not exist")
     assert out.read_text() == "old\n"
     assert sorted(os.listdir(tmp_path)) == ["iqa.json", "notes.png", "tiny.png", "truncated.png"]
+
+
+# ------------------------------------------------------------------------- capture (the forward model)
+#: IJG's standard luminance quantisation table (ITU-T T.81 Annex K, Table K.1), row-major.
+_K1 = np.array([16, 11, 10, 16, 24, 40, 51, 61, 12, 12, 14, 19, 26, 58, 60, 55, 14, 13, 16, 24, 40, 57, 69, 56,
+                14, 17, 22, 29, 51, 87, 80, 62, 18, 22, 37, 56, 68, 109, 103, 77, 24, 35, 55, 64, 81, 104, 113, 92,
+                49, 64, 78, 87, 103, 121, 120, 101, 72, 92, 95, 98, 112, 100, 103, 99], dtype=np.float64).reshape(8, 8)
+
+
+def _jpeg_reference(codes: np.ndarray, quality: int) -> np.ndarray:
+    """Baseline JPEG of a greyscale image in NumPy/SciPy (T.81: level shift, 8x8 orthonormal DCT-II, the K.1 table
+    scaled by IJG's jpeg_quality_scaling, round, dequantise, inverse DCT), independent of libjpeg."""
+    from scipy.fft import dctn, idctn
+
+    scale = 5000.0 / quality if quality < 50 else 200.0 - 2.0 * quality
+    table = np.clip(np.floor((_K1 * scale + 50.0) / 100.0), 1, 255)
+    h, w = codes.shape
+    blocks = (codes - 128.0).reshape(h // 8, 8, w // 8, 8).transpose(0, 2, 1, 3)
+    coef = np.round(dctn(blocks, axes=(2, 3), norm="ortho") / table) * table
+    out = idctn(coef, axes=(2, 3), norm="ortho").transpose(0, 2, 1, 3).reshape(h, w) + 128.0
+    return np.clip(np.round(out), 0, 255)
+
+
+def _smooth_field(seed: int, n: int = 256, sigma: float = 2.0) -> np.ndarray:
+    from scipy import ndimage as ndi
+
+    return ndi.gaussian_filter(np.random.default_rng(seed).normal(size=(n, n)), sigma, mode="wrap")
+
+
+def test_capture_quantises_to_the_exemplars_band_depth():
+    """8-bit capture: every value a code (k/255), the band's standard deviation in codes the exemplar's (one
+    correction step: within 3 %), the height's sign kept (correlation with the input)."""
+    x = 1e-4 * _smooth_field(1)
+    for band in (0.85, 4.0):
+        y = ts.Capture(bits=8).apply(x, band)
+        codes = y * 255.0
+        np.testing.assert_allclose(codes, np.round(codes), atol=1e-9)
+        assert ts.Capture(bits=8).band(y) == pytest.approx(band, rel=0.03)
+        assert np.corrcoef(x.ravel(), y.ravel())[0, 1] > (0.7 if band < 1 else 0.97)
+    assert len(np.unique(ts.Capture(bits=8).apply(x, 0.85))) < 40  # a band of one code: few grey levels, as the scans
+
+
+def test_capture_jpeg_is_baseline_jpeg():
+    """jpeg:90's recording (Pillow's libjpeg) against a NumPy baseline-JPEG reference (T.81 K.1 table at IJG's
+    quality scaling): the same codes up to the DCTs' rounding, at the scans' band depth and at a larger one; and a
+    captured candidate shows the scans' block lattice, which a lossless 8-bit capture does not."""
+    for band, seed in ((0.85, 2), (6.0, 3)):
+        x = _smooth_field(seed)
+        codes = np.clip(np.rint(127.5 + x * band / x.std()), 0, 255)
+        got = ts.Capture(bits=8, jpeg=90).record(codes)
+        diff = np.abs(_jpeg_reference(codes, 90) - got)
+        # libjpeg's integer DCTs round differently: a coefficient at a quantiser's rounding edge moves a block by
+        # a code or two; most pixels agree exactly (against this reference at quality 75 instead: 0.45-0.85 codes off
+        # on average, 43-64 % of the pixels)
+        assert diff.max() <= 2.0 and diff.mean() < 0.15 and (diff > 0).mean() < 0.15, (band, diff.max(), diff.mean())
+        assert np.abs(got - codes).mean() > 0.05  # lossy: not the identity
+    x = _smooth_field(2)
+    assert ts.blockiness(ts.Capture(bits=8, jpeg=90).apply(x, 0.85)) > 1.8  # the scans: 2.08-3.16 (data/README.md)
+    assert ts.blockiness(ts.Capture(bits=8).apply(x, 0.85)) < 1.3
+
+
+def test_blockiness_of_known_lattices():
+    """Block-constant N(0, 1) values plus N(0, s^2) noise per pixel: steps across the grid have mean
+    sqrt(2/pi) sqrt(2 (1 + s^2)), inside sqrt(2/pi) sqrt(2) s, so the ratio is sqrt(1 + s^2) / s (10.05 at s = 0.1);
+    a smooth field has none (about 1)."""
+    rng = np.random.default_rng(3)
+    s = 0.1
+    blocks = np.kron(rng.normal(size=(64, 64)), np.ones((8, 8)))
+    img = np.roll(blocks + s * rng.normal(size=blocks.shape), (3, 5), axis=(0, 1))  # any phase
+    assert ts.blockiness(img) == pytest.approx(math.sqrt(1 + s * s) / s, rel=0.05)
+    assert ts.blockiness(_smooth_field(4)) < 1.1
+
+
+def test_capture_specs():
+    assert ts.Capture.parse("jpeg:90") == ts.Capture(bits=8, jpeg=90)
+    assert ts.Capture.parse("16bit") == ts.Capture(bits=16, jpeg=0)
+    assert ts.Capture.parse("none") is None
+    for bad in ("jpeg:0", "jpeg:101", "jpeg:x", "png", ""):
+        with pytest.raises(ts.RugaError, match="capture"):
+            ts.Capture.parse(bad)
+    with pytest.raises(ts.RugaError, match="no texture"):
+        ts.Capture().apply(np.ones((64, 64)), 0.85)

@@ -41,6 +41,9 @@ from .errors import RugaError
 DEFAULT_SHADER = "ruga_microstructure"
 DEFAULT_OUTPUT = "micro_height"
 DEFAULT_TEXEL = 0.12e-3  # metres per pixel: the skin exemplars' estimate (0.1-0.15 mm)
+#: texstats.blockiness above which an exemplar is taken for a JPEG with visible blocks (the skin scans 2.08-3.16,
+#: the leather maps and the control photographs 1.02-1.06)
+BLOCKY = 1.5
 DEFAULT_WORST_WEIGHT = 0.5  # objective = (1 - w) mean + w worst over the exemplars
 #: The parameters searched by default: everything that shapes the pattern (not its absolute depth, which the
 #: band-energy normalisation removes, nor integer or enum parameters).
@@ -201,24 +204,67 @@ def patch_stage(res: int, texel: float) -> Any:
                      end=1.0, camera=None)
 
 
+class References:
+    """The exemplars' features as a configuration describes them (preprocessing, metrics, ``negate``, ``capture``),
+    and the metric values of a synthetic height map against each: the one place a candidate meets the exemplars
+    (the fit's workers, the baselines, the tests' scoring).
+
+    An exemplar with a capture (``config["capture"][name]``: :class:`texstats.Capture`'s fields) is compared with
+    the candidate as that recording would have stored it, at the exemplar's own band depth; exemplars without one
+    share the candidate's plain features."""
+
+    def __init__(self, config: dict[str, Any]) -> None:
+        from .control import load_exemplar
+        from .texstats import Capture, Prep, features_of, select_metrics
+
+        self.prep = Prep(**config["prep"])
+        self.metrics = select_metrics(config["metrics"])
+        negate = config.get("negate", [])
+        self.features: dict[str, Any] = {}
+        self.captures: dict[str, tuple[Any, float]] = {}
+        for name, path in config["exemplars"]:
+            grey = load_exemplar(path, name in negate)
+            self.features[name] = features_of(self.prep.apply(grey, path), self.metrics)
+            spec = config.get("capture", {}).get(name)
+            if spec:
+                cap = Capture(**spec)
+                self.captures[name] = (cap, cap.band(grey))
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.features)
+
+    def compare(self, img: np.ndarray, label: str) -> dict[str, dict[str, float]]:
+        """{exemplar: {metric: value}} of one raw synthetic height map."""
+        from .texstats import compare_features, features_of
+
+        plain = None
+        out = {}
+        for name, ref in self.features.items():
+            if name in self.captures:
+                cap, band = self.captures[name]
+                x = self.prep.apply(cap.apply(img, band, label), label)
+                feats = features_of(x, self.metrics)
+            else:
+                if plain is None:
+                    plain = features_of(self.prep.apply(img, label), self.metrics)
+                feats = plain
+            out[name] = compare_features(ref, feats, self.metrics)
+        return out
+
+
 class Worker:
     """One renderer session (import bpy, the patch, the shader) and the exemplar's features: bakes and scores
     any number of candidates. Built lazily once per process by :func:`evaluate_task`."""
 
     def __init__(self, config: dict[str, Any]) -> None:
-        from .control import load_exemplar
         from .harness import Session, ShaderInterface
-        from .texstats import Prep, features_of, select_metrics
 
         self.config = config
         if not os.path.isfile(config["shader"]) or file_digest(config["shader"]) != config["shader_sha"]:
             raise RugaError(f"{config['shader']}: not the shader this fit was set up with (missing or rebuilt)")
         self.iface = ShaderInterface.load(config["shader"])
-        self.prep = Prep(**config["prep"])
-        self.metrics = select_metrics(config["metrics"])
-        negate = config.get("negate", [])
-        self.refs = {name: features_of(self.prep.apply(load_exemplar(path, name in negate), path), self.metrics)
-                     for name, path in config["exemplars"]}
+        self.refs = References(config)
         self.session = Session(threads=config["threads"])
         self.session.load_stage(patch_stage(config["res"], config["texel"]))
 
@@ -231,14 +277,11 @@ class Worker:
     def evaluate(self, params: dict[str, Any], seeds: list[int | None] | None = None) -> dict[str, dict[str, float]]:
         """Metric values against each exemplar ({exemplar: {metric: value}}), averaged over the pattern seeds
         (``seeds``, default the configuration's): one bake per seed, scored against every exemplar."""
-        from .texstats import compare_features, features_of
-
-        runs: dict[str, list[dict[str, float]]] = {name: [] for name in self.refs}
+        runs: dict[str, list[dict[str, float]]] = {name: [] for name in self.refs.names}
         for s in (self.config["pattern_seeds"] if seeds is None else seeds):
             img = self.bake(dict(params, seed=s) if s is not None else params)
-            feats = features_of(self.prep.apply(img, "candidate"), self.metrics)
-            for name, ref in self.refs.items():
-                runs[name].append(compare_features(ref, feats, self.metrics))
+            for name, values in self.refs.compare(img, "candidate").items():
+                runs[name].append(values)
         return {name: {k: float(np.mean([r[k] for r in rs])) for k in rs[0]} for name, rs in runs.items()}
 
 
@@ -409,6 +452,7 @@ def setup(args: argparse.Namespace) -> FitSetup:
     unknown = [n for n in negate if n not in dict(exemplars)]
     if unknown:
         raise RugaError(f"--negate {', '.join(unknown)}: not an exemplar's name ({', '.join(n for n, _ in exemplars)})")
+    capture = parse_captures(args.capture, [n for n, _ in exemplars], args.highpass)
     if not 0.0 <= args.worst_weight <= 1.0:
         raise RugaError(f"--worst-weight {args.worst_weight}: expected 0..1")
     if args.leave_one_out and len(exemplars) < 2:
@@ -436,6 +480,7 @@ def setup(args: argparse.Namespace) -> FitSetup:
                              [base.get("seed", iface.inputs.get("seed", {}).get("default")) if s is None else s
                               for s in seeds])
     prep = control.prep_from(args)
+    warn_uncaptured_blocks(exemplars, imgs, capture)
     if args.trusted:
         report = control.read_report(args.trusted)
     else:
@@ -469,9 +514,45 @@ def setup(args: argparse.Namespace) -> FitSetup:
         "pattern_seeds": seeds,
         "threads": max(1, (os.cpu_count() or 1) // workers),
         **({"negate": negate} if negate else {}),  # absent when empty: logs from before the flag stay valid
+        **({"capture": capture} if capture else {}),  # likewise
     }
     return FitSetup(exemplars, snapshot, iface, base, preset_params, presets[args.preset], args.preset, dims,
                     config, control_scales(report, trusted), report, [n for n, _ in exemplars], args.worst_weight)
+
+
+def warn_uncaptured_blocks(exemplars: list[tuple[str, str]], imgs: list[np.ndarray],
+                           capture: dict[str, Any]) -> None:
+    """A warning (stderr, after every check has passed) for each exemplar that shows JPEG blocks and no capture."""
+    from .texstats import blockiness
+
+    for (name, path), img in zip(exemplars, imgs):
+        b = blockiness(img)
+        if b > BLOCKY and name not in capture:
+            print(f"ruga fit: warning: {path} shows an 8x8 JPEG block lattice (steps across it {b:.1f}x those "
+                  f"elsewhere) and has no --capture: a fit may learn the lattice (docs/evaluation.md)",
+                  file=sys.stderr, flush=True)
+
+
+def parse_captures(items: list[str], names: list[str], highpass: float) -> dict[str, dict[str, Any]]:
+    """``--capture [NAME[,NAME]=]SPEC`` items -> {exemplar: Capture fields}; without names a SPEC applies to every
+    exemplar, a later item overrides an earlier one (``--capture jpeg:90 --capture leather=none``)."""
+    from .texstats import Capture
+
+    out: dict[str, dict[str, Any]] = {}
+    for item in items:
+        who, sep, spec = item.rpartition("=")
+        targets = [n.strip() for n in who.split(",") if n.strip()] if sep else list(names)
+        unknown = [n for n in targets if n not in names]
+        if unknown or (sep and not targets):
+            raise RugaError(f"--capture {item}: {', '.join(unknown) or 'no name'} is not an exemplar's name "
+                            f"({', '.join(names)})")
+        cap = Capture.parse(spec, highpass)
+        for n in targets:
+            if cap is None:
+                out.pop(n, None)
+            else:
+                out[n] = cap.as_dict()
+    return out
 
 
 def parse_seeds(text: str, flag: str) -> list[int]:
@@ -783,19 +864,10 @@ def score_baselines(exemplars: list[tuple[str, str]] | list[list[str]], config: 
     """Each baseline family's best variant (lowest loss) against each exemplar, chosen per exemplar (each at its
     best scale for that exemplar): {exemplar: {family: {"variant", "loss", "values"}}}. ``config`` gives the
     bake size, texel, preprocessing and metrics (a fit's configuration)."""
-    from .control import load_exemplar
-    from .texstats import Prep, compare_features, features_of, select_metrics
-
-    prep = Prep(**config["prep"])
-    metrics = select_metrics(config["metrics"])
-    negate = config.get("negate", [])
-    refs = {name: features_of(prep.apply(load_exemplar(path, name in negate), path), metrics)
-            for name, path in exemplars}
-    best: dict[str, dict[str, dict[str, Any]]] = {name: {} for name in refs}
+    refs = References({**config, "exemplars": [list(e) for e in exemplars]})
+    best: dict[str, dict[str, dict[str, Any]]] = {name: {} for name in refs.names}
     for family, variant, img in baseline_images(config["res"], config["texel"]):
-        feats = features_of(prep.apply(img, f"{family} {variant}"), metrics)
-        for name, ref in refs.items():
-            values = compare_features(ref, feats, metrics)
+        for name, values in refs.compare(img, f"{family} {variant}").items():
             loss = combined_loss(values, scales)
             if family not in best[name] or loss < best[name][family]["loss"]:
                 best[name][family] = {"variant": variant, "loss": loss, "values": values}
@@ -816,6 +888,10 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--negate", action="append", default=[], metavar="NAME[,NAME]",
                    help="read these exemplars as height = 1 - grey: maps whose creases are bright (a roughness or "
                         "cavity map; the shaders' furrows are low)")
+    p.add_argument("--capture", action="append", default=[], metavar="[NAME[,NAME]=]SPEC",
+                   help="how the exemplars were recorded, re-enacted on every candidate before it is compared with "
+                        "them: jpeg:Q (8-bit JPEG at quality Q), 8bit, 16bit or none; without NAME, every exemplar "
+                        "(the skin scans: jpeg:90, data/README.md)")
     p.add_argument("--worst-weight", type=float, default=DEFAULT_WORST_WEIGHT,
                    help=f"objective = (1 - w) mean + w worst of the exemplars' losses (default {DEFAULT_WORST_WEIGHT:g})")
     p.add_argument("--leave-one-out", action="store_true",

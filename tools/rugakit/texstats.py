@@ -6,6 +6,8 @@ The parts, each used by several tools (nothing here is written twice):
 
 - :func:`load_grey`: any image OpenImageIO reads (PNG, EXR, TIFF, ...) as one float64 channel, with one-line
   errors naming the file and the cause;
+- :class:`Capture`: a forward model of how an exemplar was recorded (bit depth, JPEG), re-enacted on synthetic
+  heights before they are compared with it;
 - :class:`Prep`: the preprocessing the exemplars need (data/README.md, docs/evaluation.md):
   high-pass (the scans carry strong low-frequency curvature), compare at the 2 px scale and coarser (8-bit JPEG
   noise and blocking live at 1 px), normalise the band's energy (the absolute height scale is unknown);
@@ -112,6 +114,114 @@ class Prep:
 
 #: Smallest side (pixels after preprocessing) the battery accepts: the steerable pyramid's 3 levels need 32.
 MIN_SIDE = 32
+
+
+# -------------------------------------------------------------------------------- capture (forward model)
+@dataclass(frozen=True)
+class Capture:
+    """How an exemplar was recorded, re-enacted on a synthetic height map before it is compared with the exemplar:
+    a forward model of the measurement, so a fit is not rewarded for imitating the recording's artefacts.
+
+    The skin scans (data/README.md) are 8-bit JPEG (quality about 90) whose compared band spans about one code
+    value (high-passed sigma 8 px: 0.8-1.5 DN): at that depth the 8x8 block lattice and the grey-level steps are
+    a large part of the band's statistics, and a pattern that imitates them (a near-regular grid of cells) scores
+    better than one that looks like skin. Captured, every candidate carries the same lattice and steps, so the
+    statistics compare what lies under them.
+
+    :meth:`apply` maps the synthetic height affinely to code values so that its band (high-pass ``highpass``
+    px, as :class:`Prep`'s) has the exemplar's standard deviation ``band`` in code values (one correction step
+    after the round trip), rounds to ``bits``, and, with ``jpeg`` > 0, round-trips it through baseline JPEG at
+    that quality (Pillow's libjpeg; greyscale). The block grid's phase is not modelled: the statistics are
+    global, translation-invariant.
+    """
+
+    bits: int = 8
+    jpeg: int = 0  # quality 1..100 of the recording's JPEG; 0: not JPEG
+    highpass: float = 8.0
+
+    @classmethod
+    def parse(cls, text: str, highpass: float = 8.0) -> "Capture | None":
+        """``jpeg:Q`` (8-bit JPEG at quality Q), ``8bit``/``16bit`` (quantised, lossless), ``none`` (None)."""
+        t = text.strip().lower()
+        if t == "none":
+            return None
+        if t.startswith("jpeg:"):
+            try:
+                q = int(t[5:])
+            except ValueError:
+                q = -1
+            if not 1 <= q <= 100:
+                raise RugaError(f"capture '{text}': the JPEG quality must be an integer 1..100")
+            return cls(bits=8, jpeg=q, highpass=highpass)
+        if t in ("8bit", "16bit"):
+            return cls(bits=int(t[:-3]), jpeg=0, highpass=highpass)
+        raise RugaError(f"capture '{text}': expected jpeg:Q, 8bit, 16bit or none")
+
+    @property
+    def levels(self) -> int:
+        return (1 << self.bits) - 1
+
+    def _band_sd(self, codes: np.ndarray) -> float:
+        from scipy import ndimage as ndi
+
+        return float((codes - ndi.gaussian_filter(codes, float(self.highpass), mode="reflect")).std())
+
+    def band(self, grey: np.ndarray) -> float:
+        """The exemplar's band standard deviation in code values (``grey`` in [0, 1], as :func:`load_grey`)."""
+        return self._band_sd(np.asarray(grey, dtype=np.float64) * self.levels)
+
+    def record(self, codes: np.ndarray) -> np.ndarray:
+        """Code values (any float array) as the recording stores them: rounded to ``bits``, then JPEG."""
+        q = np.clip(np.rint(codes), 0, self.levels)
+        if not self.jpeg:
+            return q
+        import io
+
+        from PIL import Image
+
+        buf = io.BytesIO()
+        Image.fromarray(q.astype(np.uint8)).save(buf, format="JPEG", quality=self.jpeg)
+        buf.seek(0)
+        with Image.open(buf) as im:
+            return np.asarray(im.convert("L"), dtype=np.float64)
+
+    def apply(self, img: np.ndarray, band: float, name: str = "image") -> np.ndarray:
+        """``img`` (any height units) as the exemplar's recording would have stored it, in [0, 1]."""
+        x = np.asarray(img, dtype=np.float64)
+        x = x - x.mean()
+        sd = self._band_sd(x)
+        if not (sd > 0 and math.isfinite(sd)) or not band > 0:
+            raise RugaError(f"{name}: no texture in the band to capture (band sd {sd:g}, exemplar's {band:g})")
+        mid = 0.5 * self.levels
+        gain = band / sd
+        out = self.record(mid + gain * x)
+        got = self._band_sd(out)
+        if got > 0:  # one correction: quantisation and JPEG change the band's energy
+            gain *= band / got
+            out = self.record(mid + gain * x)
+        return out / self.levels
+
+    def describe(self) -> str:
+        return f"{self.bits}-bit" + (f" JPEG q{self.jpeg}" if self.jpeg else "")
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def blockiness(x: np.ndarray, block: int = 8) -> float:
+    """How much a JPEG block lattice shows: the mean absolute step across the ``block``-pixel grid lines over the
+    mean step elsewhere, at the grid's phase that maximises it, the larger of the two axes (about 1: none; the
+    skin scans 2-3)."""
+    x = np.asarray(x, dtype=np.float64)
+    worst = 0.0
+    for axis in (0, 1):
+        g = np.abs(np.diff(x, axis=axis)).mean(axis=1 - axis)
+        for phase in range(block):
+            on = g[phase::block]
+            off = np.delete(g, np.s_[phase::block])
+            if off.size and off.mean() > 0:
+                worst = max(worst, float(on.mean() / off.mean()))
+    return worst
 
 
 # -------------------------------------------------------------------------------------------- helpers

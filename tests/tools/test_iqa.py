@@ -160,6 +160,25 @@ def test_cli_table_json_heatmap(tmp_path):
     assert not [p for p in os.listdir(tmp_path) if p.startswith(".")], "temporary files left behind"
 
 
+def test_cli_capture_records_candidates_as_the_reference(tmp_path):
+    """``--capture jpeg:90``: the candidates are scored as texstats.Capture records them at the reference's band
+    depth (checked against that computation), the reference untouched; a bad spec is a one-line error."""
+    out_plain, out_cap = tmp_path / "plain.json", tmp_path / "cap.json"
+    assert tool("iqa", SKIN, GRASS, "--metrics", "psd,lbp", "--json", str(out_plain)).returncode == 0
+    proc = tool("iqa", SKIN, GRASS, "--metrics", "psd,lbp", "--capture", "jpeg:90", "--json", str(out_cap))
+    assert proc.returncode == 0, proc.stderr
+    assert "recorded as 8-bit JPEG q90" in proc.stdout
+    cap = ts.Capture(bits=8, jpeg=90)
+    metrics = ts.select_metrics(["psd", "lbp"])
+    ref, grass = ts.load_grey(SKIN), ts.load_grey(GRASS)
+    want = ts.evaluate(ts.Prep().apply(ref), ts.Prep().apply(cap.apply(grass, cap.band(ref))), metrics)
+    got = json.loads(out_cap.read_text())
+    assert got["capture"] == cap.as_dict()
+    assert got["candidates"][0]["values"] == pytest.approx(want, rel=1e-9)
+    assert got["candidates"][0]["values"] != json.loads(out_plain.read_text())["candidates"][0]["values"]
+    one_line_error(tool("iqa", SKIN, GRASS, "--capture", "gif"), "iqa", "capture 'gif'")
+
+
 def test_cli_marks_untrusted_metrics(tmp_path):
     report = {"threshold": 0.9, "trusted": ["psd"], "metrics": {
         n: {"accuracy": 0.95 if n == "psd" else 0.5, "trusted": n == "psd", "different_median": 1.0}

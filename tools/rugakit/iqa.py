@@ -9,7 +9,8 @@ images are registered, and central crops of a common size are compared) and text
 radial power spectrum, gradient orientations, LBP, GLCM, sliced Wasserstein; registration-free). Each metric
 is a *loss* (0 perfect, lower better) or an *index* (1 perfect, higher better). Output: a text table, JSON
 (``--json``) and a candidates x metrics heatmap (``--heatmap``). ``--trusted REPORT`` marks the metrics the
-control group did not trust; ``--control`` runs the control group itself (see ``ruga control``). Example::
+control group did not trust; ``--control`` runs the control group itself (see ``ruga control``); ``--capture
+jpeg:90`` records every candidate as the reference was recorded before comparing (``texstats.Capture``). Example::
 
     tools/ruga iqa data/skin_forehead_disp_512.png fitted.exr preset.exr --heatmap iqa.png --json iqa.json
 """
@@ -26,13 +27,18 @@ import numpy as np
 from .errors import RugaError
 
 
-def score(ref_path: str, cand_paths: list[str], prep: Any, metrics: list[Any]) -> dict[str, Any]:
-    """The table as a dict: reference, preprocessing, metrics and one row of values per candidate."""
+def score(ref_path: str, cand_paths: list[str], prep: Any, metrics: list[Any],
+          capture: Any = None) -> dict[str, Any]:
+    """The table as a dict: reference, preprocessing, metrics and one row of values per candidate. ``capture``
+    (a :class:`texstats.Capture`): each candidate is first recorded as the reference was, at its band depth."""
     from .texstats import features_of, load_grey
 
     ref_img = load_grey(ref_path)  # every file is read (and checked) before any metric runs
     cand_imgs = [load_grey(p) for p in cand_paths]
     ref = prep.apply(ref_img, ref_path)
+    if capture is not None:
+        band = capture.band(ref_img)
+        cand_imgs = [capture.apply(img, band, p) for img, p in zip(cand_imgs, cand_paths)]
     cands = [prep.apply(img, p) for img, p in zip(cand_imgs, cand_paths)]
     ref_f = features_of(ref, metrics)
     rows = []
@@ -44,6 +50,7 @@ def score(ref_path: str, cand_paths: list[str], prep: Any, metrics: list[Any]) -
         "reference": ref_path,
         "reference_size": [int(ref_img.shape[1]), int(ref_img.shape[0])],
         "preprocess": prep.as_dict(),
+        **({"capture": capture.as_dict()} if capture is not None else {}),
         "metrics": [m.describe() for m in metrics],
         "candidates": rows,
         "_images": {"reference": ref, "candidates": cands},
@@ -62,11 +69,14 @@ def mark_trust(result: dict[str, Any], report: dict[str, Any]) -> None:
 
 
 def format_table(result: dict[str, Any]) -> str:
+    from .texstats import Capture
+
     pre = result["preprocess"]
     metrics = result["metrics"]
     w = max([9] + [len(os.path.basename(r["file"])) for r in result["candidates"]])
     lines = [f"reference: {result['reference']} ({result['reference_size'][0]}x{result['reference_size'][1]}); "
-             f"high-pass {pre['highpass']:g} px, scale {pre['scale']} px, band energy normalised"]
+             f"high-pass {pre['highpass']:g} px, scale {pre['scale']} px, band energy normalised"
+             + (f"; candidates recorded as {Capture(**result['capture']).describe()}" if "capture" in result else "")]
     lines.append(f"{'candidate':{w}s} " + " ".join(f"{m['name']:>9s}" for m in metrics))
     lines.append(f"{'':{w}s} " + " ".join(f"{'loss v' if m['kind'] == 'loss' else 'index ^':>9s}" for m in metrics))
     if any("trusted" in m for m in metrics):
@@ -181,6 +191,9 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--trusted", metavar="REPORT.json", help="a `ruga control --json` report: mark untrusted metrics")
     p.add_argument("--control", action="store_true",
                    help="run the control group (on IMAGEs as [NAME=]FILE, or the default set) instead")
+    p.add_argument("--capture", metavar="SPEC", default="none",
+                   help="record each candidate as the reference was before comparing: jpeg:Q, 8bit, 16bit or none "
+                        "(default; the skin scans: jpeg:90, docs/evaluation.md)")
     control.add_arguments(p, files=False)
     control.add_prep_arguments(p)
     return p
@@ -188,7 +201,7 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     from . import control
-    from .texstats import select_metrics, write_json
+    from .texstats import Capture, select_metrics, write_json
 
     if args.control:
         if args.heatmap or args.trusted:
@@ -203,8 +216,9 @@ def run(args: argparse.Namespace) -> int:
     if args.heatmap and not args.heatmap.lower().endswith(".png"):
         raise RugaError(f"--heatmap {args.heatmap}: the heatmap is a .png")
     metrics = select_metrics(args.metrics)
+    capture = Capture.parse(args.capture, args.highpass)
     trust = control.read_report(args.trusted) if args.trusted else None
-    result = score(args.images[0], args.images[1:], control.prep_from(args), metrics)
+    result = score(args.images[0], args.images[1:], control.prep_from(args), metrics, capture)
     if trust is not None:
         mark_trust(result, trust)
     print(format_table(result))

@@ -37,17 +37,13 @@ from typing import Any
 import numpy as np
 
 from .errors import RugaError
+from .scenes import _smoothstep
 
 #: The region shapes, in eye widths W (the ICT head: W = 24 mm, so EYE_AX W = 25 mm).
 SHAPE = {"EYE_DX": 0.3, "EYE_AX": 1.05, "EYE_AZ": 0.75, "CHEEK_DX": 0.6, "CHEEK_DZ": -1.75, "CHEEK_AX": 1.35, "CHEEK_AZ": 1.15,
          "FADE": 0.4, "FRONT_Y0": 2.0, "FRONT_FADE": 0.6}
 #: The mask primvars, in the order of the texture channels R, G.
 MASKS = ("region", "region2")
-
-
-def _smoothstep(t: np.ndarray) -> np.ndarray:
-    t = np.clip(t, 0.0, 1.0)
-    return t * t * (3.0 - 2.0 * t)
 
 
 def boundary_loops(face_counts: np.ndarray, face_indices: np.ndarray) -> list[np.ndarray]:

@@ -128,10 +128,10 @@ class Scene:
 # ------------------------------------------------------------------------------------------ geometry
 
 
-def _smoothstep(u: float) -> float:
-    """3u² − 2u³ on [0, 1], clamped."""
-    u = min(max(u, 0.0), 1.0)
-    return u * u * (3.0 - 2.0 * u)
+def _smoothstep(u: Any) -> Any:
+    """3u² − 2u³ on [0, 1], clamped; scalars (a float back) and arrays alike (also facemask's)."""
+    u = np.clip(u, 0.0, 1.0)
+    return float(u * u * (3.0 - 2.0 * u)) if np.ndim(u) == 0 else u * u * (3.0 - 2.0 * u)
 
 
 def _anim_u(frame: float) -> float:

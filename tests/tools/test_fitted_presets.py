@@ -24,6 +24,7 @@ import pytest
 from rugakit import control, fit
 from rugakit.paths import REPO_ROOT, resolve_shader
 from rugakit.presets import load_presets
+from rugakit.texstats import Capture
 
 DATA = os.path.join(REPO_ROOT, "data")
 SKINS = {n: os.path.join(DATA, f) for n, f in (
@@ -35,6 +36,10 @@ RES = 256  # bakes of 256 px (31 mm) at the scans' 0.12 mm texel, as the fits ba
 CROP = 192  # the control group's crops, as the fits chose them (half the smallest exemplar's side)
 HELD_OUT_SEEDS = [5, 6, 7]  # the fits baked seeds 0 and 1; each loss here is the mean over these three
 BASELINES = ("fbm", "voronoi_f1", "gabor_iso")
+#: How the skin scans were recorded (data/README.md: 8-bit JPEG, quality about 90; ruga fit --capture jpeg:90):
+#: every synthetic height, preset and baseline alike, is recorded so before it meets them. The leather maps are
+#: 8-bit PNG of a band of ~17 codes, without blocks: compared as they are.
+CAPTURE = Capture(bits=8, jpeg=90)
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +57,7 @@ def scoring(tmp_path_factory):
     config = {"exemplars": exemplars, "shader": shader, "shader_sha": fit.file_digest(shader),
               "output": "micro_height", "res": RES, "texel": fit.DEFAULT_TEXEL, "prep": {"highpass": 8.0, "scale": 2},
               "metrics": report["trusted"], "pattern_seeds": HELD_OUT_SEEDS, "threads": 2,
-              "negate": list(LEATHERS)}
+              "negate": list(LEATHERS), "capture": {n: CAPTURE.as_dict() for n in SKINS}}
     worker = fit.Worker(config)
     baselines = fit.score_baselines(exemplars, config, scales)
 
@@ -76,13 +81,12 @@ def test_trusted_metrics_over_the_whole_set(scoring):
     assert len(rep["trusted"]) >= 2, rep["trusted"]
 
 
-NOT_YET = ("issue #15's leave-one-out proof does not hold for the shipped fit's procedure (one CMA-ES search per fit, "
-           "20 generations of 10, pattern seeds 0 and 1, 256 px): on unseen seeds the folds that did not see the forehead "
-           "or the left scalp lose to Voronoi F1 there (0.96 vs 0.74, 0.74 vs 0.51; the three others win). Four searches "
-           "with re-scored finalists (ruga fit --restarts 4 --finalists 10 --finalist-seeds 2,3) win on all five, also on "
-           "seeds 20-25, but their full fit is a folded-warp pattern that looks less like skin and is not shipped "
-           "(data/fit/skin_fit_finalists.json); docs/evaluation.md, 'Searching harder', has the tables; strict, so it "
-           "fails once it passes")
+NOT_YET = ("issue #15's leave-one-out proof holds on four of the five regions for the shipped fit's procedure (candidates "
+           "recorded as the scans were, ruga fit --capture jpeg:90; skin-like bounds; four CMA-ES searches per fit and fold, "
+           "the ten best re-scored on pattern seeds 2 and 3): on seeds 5-7 the fold that never saw the forehead loses to "
+           "Voronoi F1 there (0.478 vs 0.428), the four others win; on seeds 20-22 all five win, the forehead by 0.004. "
+           "The forehead's fine horizontal lines are what the four other regions do not show; docs/evaluation.md, "
+           "'Blind to the recording', has the tables; strict, so it fails once it passes")
 
 
 @pytest.mark.xfail(strict=True, reason=NOT_YET)

@@ -308,27 +308,47 @@ def _exemplar_tiles(files: tuple[str, ...], size: int, prep: Any) -> tuple[list[
 
 
 def _preset_tiles(session: Any, iface: Any, params: dict[str, Any], n: int, size: int, prep: Any,
-                  name: str) -> list[np.ndarray]:
-    """micro_height of ``params`` on the session's patch for pattern seeds 0..n-1, preprocessed like the exemplars."""
+                  name: str, captures: list[tuple[Any, float]] | None = None) -> list[np.ndarray]:
+    """micro_height of ``params`` on the session's patch for pattern seeds 0..n-1, preprocessed like the exemplars;
+    with ``captures`` (a (texstats.Capture, band) per tile), first recorded as that exemplar was (ruga fit --capture)."""
     from .texstats import display
 
     tiles = []
     for seed in range(n):
         session.set_shader(iface, {k: iface.coerce(k, v) for k, v in {**params, "seed": seed}.items()})
         img = session.bake("micro_height", size, size)[..., 0].astype(np.float64)
+        if captures:
+            cap, band = captures[seed]
+            img = cap.apply(img, band, name)
         tiles.append(display(prep.apply(img, name)))
     return tiles
 
 
+def _scan_captures(files: tuple[str, ...]) -> list[tuple[Any, float]]:
+    """The skin scans' recording (SCAN_CAPTURE) with each file's own band depth, for _preset_tiles."""
+    from .control import load_exemplar
+    from .texstats import Capture
+
+    cap = Capture.parse(SCAN_CAPTURE)
+    return [(cap, cap.band(load_exemplar(os.path.join(DATA_DIR, f)))) for f in files]
+
+
+#: How the skin scans were recorded (data/README.md), as the shipped fit compared its candidates with them.
+SCAN_CAPTURE = "jpeg:90"
+
+
 #: Skin fits measured and not shipped (docs/evaluation.md, "Searching harder"): (label, record, extra values).
-#: The finalists fit is shown as it would ship, with the literature octave at 0.17 mm plateaus.
-REJECTED_FITS = (("finalists fit", "skin_fit_finalists.json", {"cell_octaves": 2, "cell_lacunarity": 28.4, "cell_gain": 0.35}),
+#: The earlier fit and the finalists fit are shown as they shipped or would ship, with the literature octave at
+#: 0.17 mm plateaus; all three compared their candidates with the scans unrecorded (no ruga fit --capture).
+REJECTED_FITS = (("earlier fit", "skin_fit_uncaptured.json", {"cell_octaves": 2, "cell_lacunarity": 2.4, "cell_gain": 0.35}),
+                 ("finalists fit", "skin_fit_finalists.json", {"cell_octaves": 2, "cell_lacunarity": 28.4, "cell_gain": 0.35}),
                  ("bounded fit", "skin_fit_bounded.json", {}))
 
 
 def fit_candidates_sheet(out: str, size: int = 192) -> str:
-    """Four skin exemplars, the shipped skin preset and the skin fits measured but not shipped (REJECTED_FITS),
-    each baked on a ``size`` px patch at the scans' texel for pattern seeds 0-3, preprocessed as the fit sees them."""
+    """Four skin exemplars, the shipped skin preset (as baked, and as each column's scan would have recorded it: what
+    the fit compared) and the skin fits measured but not shipped (REJECTED_FITS), each baked on a ``size`` px patch
+    at the scans' texel for pattern seeds 0-3, preprocessed as the fit sees them."""
     from .presets import load_presets
     from .sheet import contact_sheet, save_image
     from .texstats import Prep
@@ -338,17 +358,17 @@ def fit_candidates_sheet(out: str, size: int = 192) -> str:
     shipped = load_presets()["skin"]["ruga_microstructure"]
     files = SKIN_EXEMPLARS[:4]
     tiles, labels = _exemplar_tiles(files, size, prep)
-    fits = [("shipped 'skin'", shipped)]
+    fits = [("shipped 'skin'", shipped, None), ("shipped, as recorded", shipped, _scan_captures(files))]
     for label, record, extra in REJECTED_FITS:
         with open(os.path.join(DATA_DIR, "fit", record), encoding="utf-8") as fh:
-            fits.append((label, {**shipped, **json.load(fh)["fitted"], **extra}))
-    for label, params in fits:
-        tiles += _preset_tiles(session, iface, params, len(files), size, prep, label)
+            fits.append((label, {**shipped, **json.load(fh)["fitted"], **extra}, None))
+    for label, params, captures in fits:
+        tiles += _preset_tiles(session, iface, params, len(files), size, prep, label, captures)
         labels += [f"{label}, seed {seed}" for seed in range(len(files))]
     path = os.path.join(out, "fit_candidates.png")
-    save_image(contact_sheet(tiles, labels, len(files), "Skin scans, the shipped fit and two fits not shipped, "
-                             f"{size * EXEMPLAR_TEXEL * 1e3:.0f} mm at 0.12 mm per pixel (high-passed 8 px, standardised)"),
-               path)
+    save_image(contact_sheet(tiles, labels, len(files), "Skin scans, the shipped fit (baked; recorded as each scan was) "
+                             f"and three fits not shipped, {size * EXEMPLAR_TEXEL * 1e3:.0f} mm at 0.12 mm per pixel "
+                             "(high-passed 8 px, standardised)"), path)
     return path
 
 

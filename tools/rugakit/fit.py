@@ -8,7 +8,9 @@ control group trusts (``ruga control``; the exemplars join its set as one textur
 value is normalised by the control group: 0 is as close as two crops of one texture (the median), 1 as far as two
 different textures; an exemplar's loss is the mean over the trusted metrics, and the objective over the set is
 (1 - w) mean + w worst of the exemplars' losses (``--worst-weight`` w). ``--leave-one-out`` also fits on all but
-one exemplar, for each, and scores the held-out one.
+one exemplar, for each, and scores the held-out one. ``--capture SPEC`` records every candidate as the exemplars
+were recorded (bit depth, JPEG; ``texstats.Capture``) before comparing, so the fit cannot win by imitating the
+recording: the skin scans want ``jpeg:90``.
 CMA-ES (``cma``) searches the chosen parameters in [0, 1] coordinates (log-scaled where the shader's slider
 range spans decades) from ``--preset``; ``--restarts K`` runs K searches per fit and per fold (the first from the
 start, the others from seeded uniform points in the box) and keeps the best objective over them. ``--finalists N``
@@ -19,7 +21,7 @@ default all cores) holds one renderer session and bakes many candidates. Every e
 log (``--log``); re-running with the same log replays the search without re-evaluating anything it holds. The
 best parameters are written as a presets.json entry (``-o``). Example::
 
-    tools/ruga fit data/skin_*.png --preset skin --generations 40 --leave-one-out -o fitted.json
+    tools/ruga fit data/skin_*.png --preset skin --capture jpeg:90 --generations 40 --leave-one-out -o fitted.json
 """
 
 from __future__ import annotations

@@ -366,9 +366,8 @@ def fit_candidates_sheet(out: str, size: int = 192) -> str:
         tiles += _preset_tiles(session, iface, params, len(files), size, prep, label, captures)
         labels += [f"{label}, seed {seed}" for seed in range(len(files))]
     path = os.path.join(out, "fit_candidates.png")
-    save_image(contact_sheet(tiles, labels, len(files), "Skin scans, the shipped fit (baked; recorded as each scan was) "
-                             f"and three fits not shipped, {size * EXEMPLAR_TEXEL * 1e3:.0f} mm at 0.12 mm per pixel "
-                             "(high-passed 8 px, standardised)"), path)
+    save_image(contact_sheet(tiles, labels, len(files), "Skin scans; the shipped fit, baked and as recorded; three "
+                             f"fits not shipped ({size * EXEMPLAR_TEXEL * 1e3:.0f} mm at 0.12 mm/px, high-passed)"), path)
     return path
 
 

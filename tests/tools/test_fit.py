@@ -197,6 +197,8 @@ def test_fit_errors(tmp_path):
     one_line_error(proc, "fit", "velvet")
     proc = tool("fit", SKIN, "--negate", "leather", "-o", out)
     one_line_error(proc, "fit", "--negate", "leather")
+    proc = tool("fit", SKIN, "--pattern-seeds", "0,x", "-o", out)
+    one_line_error(proc, "fit", "--pattern-seeds", "integers")
     proc = tool("fit", SKIN, "--capture", "jpeg:900", "-o", out)
     one_line_error(proc, "fit", "jpeg:900", "1..100")
     proc = tool("fit", SKIN, "--capture", "chin=jpeg:90", "-o", out)

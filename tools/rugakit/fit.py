@@ -476,7 +476,7 @@ def setup(args: argparse.Namespace) -> FitSetup:
     base = dict(preset_params)
     if args.start:
         base.update(read_start(args.start, iface))
-    seeds = [int(s) for s in args.pattern_seeds.split(",")] if args.pattern_seeds else [None]
+    seeds: list[int | None] = list(parse_seeds(args.pattern_seeds, "--pattern-seeds")) if args.pattern_seeds else [None]
     if args.finalist_seeds:
         check_finalist_seeds(parse_seeds(args.finalist_seeds, "--finalist-seeds"),
                              [base.get("seed", iface.inputs.get("seed", {}).get("default")) if s is None else s

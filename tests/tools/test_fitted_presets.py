@@ -83,8 +83,8 @@ def test_trusted_metrics_over_the_whole_set(scoring):
 
 NOT_YET = ("issue #15's leave-one-out proof holds on four of the five regions for the shipped fit's procedure (candidates "
            "recorded as the scans were, ruga fit --capture jpeg:90; skin-like bounds; four CMA-ES searches per fit and fold, "
-           "the ten best re-scored on pattern seeds 2 and 3): on seeds 5-7 the fold that never saw the forehead loses to "
-           "Voronoi F1 there (0.478 vs 0.428), the four others win; on seeds 20-22 all five win, the forehead by 0.004. "
+           "the ten best re-scored on pattern seeds 2 and 3): the fold that never saw the forehead loses to Voronoi F1 there "
+           "on seeds 5-7 (0.478 vs 0.428) and 23-25 (0.599) and ties it on 20-22 (0.424); the four others win on all three. "
            "The forehead's fine horizontal lines are what the four other regions do not show; docs/evaluation.md, "
            "'Blind to the recording', has the tables; strict, so it fails once it passes")
 

@@ -36,10 +36,10 @@ RES = 256  # bakes of 256 px (31 mm) at the scans' 0.12 mm texel, as the fits ba
 CROP = 192  # the control group's crops, as the fits chose them (half the smallest exemplar's side)
 HELD_OUT_SEEDS = [5, 6, 7]  # the fits baked seeds 0 and 1; each loss here is the mean over these three
 BASELINES = ("fbm", "voronoi_f1", "gabor_iso")
-#: How the skin scans were recorded (data/README.md: 8-bit JPEG, quality about 90; ruga fit --capture jpeg:90):
-#: every synthetic height, preset and baseline alike, is recorded so before it meets them. The leather maps are
-#: 8-bit PNG of a band of ~17 codes, without blocks: compared as they are.
-CAPTURE = Capture(bits=8, jpeg=90)
+#: How the skin scans were recorded (control.SCAN_CAPTURE, data/README.md: 8-bit JPEG, quality about 90): every
+#: synthetic height, preset and baseline alike, is recorded so before it meets them. The leather maps are 8-bit
+#: PNG of a band of ~17 codes, without blocks: compared as they are.
+CAPTURE = Capture.parse(control.SCAN_CAPTURE)
 
 
 @pytest.fixture(scope="module")

@@ -42,6 +42,9 @@ DEFAULT_SET = (
 #: 1 - grey (:func:`load_exemplar`) wherever they are fitted or scored as exemplars (``ruga fit --negate``, the
 #: fitted-preset tests, the exemplar sheet). As a plain control texture (DEFAULT_SET) the file is read as is.
 CREASES_BRIGHT = ("leather037_roughness_512.png", "leather037_roughness_br_512.png")
+#: How the skin scans in data were recorded (data/README.md: 8-bit JPEG, quality about 90), as a
+#: ``texstats.Capture`` spec: ``ruga fit --capture`` for them, the fitted-preset tests, the fit sheet.
+SCAN_CAPTURE = "jpeg:90"
 DEFAULT_CROP = 256
 DEFAULT_THRESHOLD = 0.9
 

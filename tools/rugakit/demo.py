@@ -325,16 +325,12 @@ def _preset_tiles(session: Any, iface: Any, params: dict[str, Any], n: int, size
 
 
 def _scan_captures(files: tuple[str, ...]) -> list[tuple[Any, float]]:
-    """The skin scans' recording (SCAN_CAPTURE) with each file's own band depth, for _preset_tiles."""
-    from .control import load_exemplar
+    """The skin scans' recording (control.SCAN_CAPTURE) with each file's own band depth, for _preset_tiles."""
+    from .control import SCAN_CAPTURE, load_exemplar
     from .texstats import Capture
 
     cap = Capture.parse(SCAN_CAPTURE)
     return [(cap, cap.band(load_exemplar(os.path.join(DATA_DIR, f)))) for f in files]
-
-
-#: How the skin scans were recorded (data/README.md), as the shipped fit compared its candidates with them.
-SCAN_CAPTURE = "jpeg:90"
 
 
 #: Skin fits measured and not shipped (docs/evaluation.md, "Searching harder"): (label, record, extra values).

@@ -68,6 +68,14 @@ def load_grey(path: str) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------------- preprocessing
+def highpass(x: np.ndarray, sigma: float) -> np.ndarray:
+    """``x`` less its Gaussian blur of ``sigma`` px (reflected edges): the compared band (:class:`Prep`,
+    :class:`Capture`)."""
+    from scipy import ndimage as ndi
+
+    return x - ndi.gaussian_filter(x, float(sigma), mode="reflect")
+
+
 @dataclass(frozen=True)
 class Prep:
     """The preprocessing every compared image goes through (reference and candidates alike).
@@ -98,7 +106,7 @@ class Prep:
             raise RugaError(f"{name}: the image is constant: no texture to compare")
         x = x - x.mean()
         if self.highpass > 0:
-            x = x - ndi.gaussian_filter(x, float(self.highpass), mode="reflect")
+            x = highpass(x, self.highpass)
         if s > 1:
             x = ndi.gaussian_filter(x, 0.5 * s, mode="reflect")[s // 2::s, s // 2::s]
         x = x - x.mean()
@@ -162,9 +170,7 @@ class Capture:
         return (1 << self.bits) - 1
 
     def _band_sd(self, codes: np.ndarray) -> float:
-        from scipy import ndimage as ndi
-
-        return float((codes - ndi.gaussian_filter(codes, float(self.highpass), mode="reflect")).std())
+        return float(highpass(codes, self.highpass).std())
 
     def band(self, grey: np.ndarray) -> float:
         """The exemplar's band standard deviation in code values (``grey`` in [0, 1], as :func:`load_grey`)."""

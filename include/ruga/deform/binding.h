@@ -110,15 +110,28 @@ int ruga_bind_uv(point st, int source, output point uv)
     return RUGA_UV_UV;
 }
 
-// Mean length scale of the object's transform, |det M|^(1/3) (1 where the renderer has no object space).
-float ruga_object_scale()
+// Object space and its mean length scale from one matrix fetch: M^-1 (common to object, what
+// transform("object", P) fetches) and s = |det M|^(1/3) = |det M^-1|^(-1/3) (1 where the renderer has no
+// object space). A renderer hands a shader a matrix by copying it (Cycles: about 35 ns a fetch), and the scale
+// and P's transform each fetched their own until this shared one.
+int ruga_object_space(output matrix to_object, output float scale)
 {
-    matrix m;
-    if (!getmatrix("object", "common", m))
-        return 1.0;
-    float d = fabs(determinant(m));
-    float s = pow(d, 1.0 / 3.0);
-    return (s > 0.0 && isfinite(s)) ? s : 1.0;
+    scale = 1.0;
+    if (!getmatrix("common", "object", to_object))
+        return 0;
+    float s = 1.0 / cbrt(fabs(determinant(to_object)));
+    if (s > 0.0 && isfinite(s))
+        scale = s;
+    return 1;
+}
+
+// A point through an affine matrix (OSL's row-vector convention, p M): transform(matrix, point) without the
+// projective divide, which an object transform does not have.
+point ruga_affine_point(matrix m, point p)
+{
+    return point(p[0] * m[0][0] + p[1] * m[1][0] + p[2] * m[2][0] + m[3][0],
+                 p[0] * m[0][1] + p[1] * m[1][1] + p[2] * m[2][1] + m[3][1],
+                 p[0] * m[0][2] + p[1] * m[1][2] + p[2] * m[2][2] + m[3][2]);
 }
 
 struct ruga_binding {
@@ -134,8 +147,10 @@ struct ruga_binding {
 ruga_binding ruga_bind(point Pdef, point Pref, string pref_space, point st, int uv_source)
 {
     ruga_binding b;
-    b.scale = ruga_object_scale();
-    b.p_def = b.scale * transform("object", Pdef);
+    matrix to_object;
+    b.p_def = Pdef;
+    if (ruga_object_space(to_object, b.scale))
+        b.p_def = b.scale * ruga_affine_point(to_object, Pdef);
     point rest;
     b.rest_source = ruga_bind_rest(Pref, rest);
     if (b.rest_source == RUGA_REST_NONE)

@@ -158,6 +158,29 @@ void ruga_gabor_accumulate(int hw, float Q, float xd, vector gq, vector d, float
     gsum += (ede * c) * gq - (e * w2pi * sn) * d;
 }
 
+// The impulses of one 3D cell (the loop body of ruga_gabor3_sub, called once per cell of a row).
+void ruga_gabor_cell3(ruga_gabor_params g, point p, vector d, int sub, float cx, float cy, float cz, int hyz,
+                      float cell_size, float R2, float r2, float iL2, float oL2, float k, float rinv2, float w2pi,
+                      output float value, output vector gsum, output float msum, output vector mgsum)
+{
+    point cell = point(cx, cy, cz);
+    int state = ruga_hash(int(cx) ^ hyz);
+    int n = ruga_gabor_count(g.m, state);
+    for (int s = 0; s < n; s++) {
+        int h = ruga_gabor_impulse(state, s);
+        vector x = p - (cell + ruga_hash_to_unit3(h)) * cell_size;
+        float x2 = dot(x, x);
+        if (x2 >= R2)
+            continue;
+        float xd = dot(d, x);
+        float Q = xd * xd + (x2 - xd * xd) * iL2;  // elongated: Q = x2 when L = 1
+        if (Q >= r2)
+            continue;
+        ruga_gabor_accumulate(ruga_hash(h), Q, xd, iL2 * x + oL2 * xd * d, d, k, rinv2, w2pi, sub, value, gsum, msum,
+                              mgsum);
+    }
+}
+
 // 3D noise at p (domain units) with frequency direction d (unit); returns the normalised value and its
 // gradient with respect to p. d and -d give the same pattern.
 float ruga_gabor3_sub(ruga_gabor_params g, point p, vector d, int sub, output vector grad, output float sv,
@@ -179,7 +202,11 @@ float ruga_gabor3_sub(ruga_gabor_params g, point p, vector d, int sub, output ve
     float w2pi = 2.0 * M_PI * g.f;
     // ruga_cell_seed(ix, iy, iz, seed) = hash(ix ^ hash(iy ^ hash(iz ^ hash(seed)))), its inner hashes hoisted
     // out of the loops (the same bits); a cell is skipped when its nearest point is beyond the kernel radius
-    // (about half of the 27), the per-axis gaps summed as the loops nest.
+    // (about 6 of the 27), the per-axis squared gaps summed as the loops nest. The x offsets are written out
+    // (the centre column's gap is 0): 3 loop trips a row instead of 9 a layer, the same cells and bits, and about
+    // 35 ns a call less in Cycles (docs/performance.md).
+    float exm = q[0] - cx, exp1 = cx + 1.0 - q[0];
+    float exm2 = exm * exm, exp2_ = exp1 * exp1;
     int hseed = ruga_hash(g.seed);
     for (int l = -1; l <= 1; l++) {
         float ez = clamp(q[2], cz + l, cz + l + 1) - q[2];
@@ -191,27 +218,15 @@ float ruga_gabor3_sub(ruga_gabor_params g, point p, vector d, int sub, output ve
             if (eyz2 >= 1.0)
                 continue;
             int hyz = ruga_hash(int(cy + j) ^ hz);
-            for (int i = -1; i <= 1; i++) {
-                float ex = clamp(q[0], cx + i, cx + i + 1) - q[0];
-                if (ex * ex + eyz2 >= 1.0)
-                    continue;
-                point cell = point(cx + i, cy + j, cz + l);
-                int state = ruga_hash(int(cell[0]) ^ hyz);
-                int n = ruga_gabor_count(g.m, state);
-                for (int s = 0; s < n; s++) {
-                    int h = ruga_gabor_impulse(state, s);
-                    vector x = p - (cell + ruga_hash_to_unit3(h)) * cell_size;
-                    float x2 = dot(x, x);
-                    if (x2 >= R2)
-                        continue;
-                    float xd = dot(d, x);
-                    float Q = xd * xd + (x2 - xd * xd) * iL2;  // elongated: Q = x2 when L = 1
-                    if (Q >= r2)
-                        continue;
-                    ruga_gabor_accumulate(ruga_hash(h), Q, xd, iL2 * x + oL2 * xd * d, d, k, rinv2, w2pi, sub, value,
-                                          gsum, msum, mgsum);
-                }
-            }
+            float y = cy + j, z = cz + l;
+            if (exm2 + eyz2 < 1.0)
+                ruga_gabor_cell3(g, p, d, sub, cx - 1, y, z, hyz, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, value,
+                                 gsum, msum, mgsum);
+            ruga_gabor_cell3(g, p, d, sub, cx, y, z, hyz, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, value, gsum,
+                             msum, mgsum);
+            if (exp2_ + eyz2 < 1.0)
+                ruga_gabor_cell3(g, p, d, sub, cx + 1, y, z, hyz, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, value,
+                                 gsum, msum, mgsum);
         }
     }
     grad = gsum * g.norm;
@@ -225,6 +240,30 @@ float ruga_gabor3(ruga_gabor_params g, point p, vector d, output vector grad)
     float sv;
     vector sg;
     return ruga_gabor3_sub(g, p, d, 0, grad, sv, sg);
+}
+
+// The impulses of one 2D cell (the loop body of ruga_gabor2_sub); d2 in components 0, 1.
+void ruga_gabor_cell2(ruga_gabor_params g, point p, vector d2, int sub, float cx, float cy, int hy, float cell_size,
+                      float R2, float r2, float iL2, float oL2, float k, float rinv2, float w2pi, output float value,
+                      output vector gsum, output float msum, output vector mgsum)
+{
+    int state = ruga_hash(int(cx) ^ hy);
+    int n = ruga_gabor_count(g.m, state);
+    for (int s = 0; s < n; s++) {
+        int h = ruga_gabor_impulse(state, s);
+        vector u = ruga_hash_to_unit3(h);
+        float xx = p[0] - (cx + u[0]) * cell_size;
+        float xy = p[1] - (cy + u[1]) * cell_size;
+        float x2 = xx * xx + xy * xy;
+        if (x2 >= R2)
+            continue;
+        float xd = d2[0] * xx + d2[1] * xy;
+        float Q = xd * xd + (x2 - xd * xd) * iL2;
+        if (Q >= r2)
+            continue;
+        ruga_gabor_accumulate(ruga_hash(h), Q, xd, iL2 * vector(xx, xy, 0) + oL2 * xd * d2, d2, k, rinv2, w2pi, sub,
+                              value, gsum, msum, mgsum);
+    }
 }
 
 // 2D noise on (p[0], p[1]); d in components 0, 1; grad in components 0, 1.
@@ -246,33 +285,23 @@ float ruga_gabor2_sub(ruga_gabor_params g, point p, vector d, int sub, output ve
     float k = -M_PI * g.a * g.a;
     float w2pi = 2.0 * M_PI * g.f;
     vector d2 = vector(d[0], d[1], 0);
+    float gxm = qx - cx, gxp = cx + 1.0 - qx;
+    float exm2 = gxm * gxm, exp2_ = gxp * gxp;  // squared gaps to the x columns either side (the centre's is 0)
     int hz = ruga_hash(0 ^ ruga_hash(g.seed));  // ruga_cell_seed(ix, iy, 0, seed), inner hashes hoisted
     for (int j = -1; j <= 1; j++) {
         float ey = clamp(qy, cy + j, cy + j + 1) - qy;
         float ey2 = ey * ey;
         int hy = ruga_hash(int(cy + j) ^ hz);
-        for (int i = -1; i <= 1; i++) {
-            float ex = clamp(qx, cx + i, cx + i + 1) - qx;
-            if (ex * ex + ey2 >= 1.0)
-                continue;
-            int state = ruga_hash(int(cx + i) ^ hy);
-            int n = ruga_gabor_count(g.m, state);
-            for (int s = 0; s < n; s++) {
-                int h = ruga_gabor_impulse(state, s);
-                vector u = ruga_hash_to_unit3(h);
-                float xx = p[0] - (cx + i + u[0]) * cell_size;
-                float xy = p[1] - (cy + j + u[1]) * cell_size;
-                float x2 = xx * xx + xy * xy;
-                if (x2 >= R2)
-                    continue;
-                float xd = d2[0] * xx + d2[1] * xy;
-                float Q = xd * xd + (x2 - xd * xd) * iL2;
-                if (Q >= r2)
-                    continue;
-                ruga_gabor_accumulate(ruga_hash(h), Q, xd, iL2 * vector(xx, xy, 0) + oL2 * xd * d2, d2, k, rinv2, w2pi,
-                                      sub, value, gsum, msum, mgsum);
-            }
-        }
+        float y = cy + j;
+        if (exm2 + ey2 < 1.0)
+            ruga_gabor_cell2(g, p, d2, sub, cx - 1, y, hy, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, value, gsum, msum,
+                             mgsum);
+        if (ey2 < 1.0)
+            ruga_gabor_cell2(g, p, d2, sub, cx, y, hy, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, value, gsum, msum,
+                             mgsum);
+        if (exp2_ + ey2 < 1.0)
+            ruga_gabor_cell2(g, p, d2, sub, cx + 1, y, hy, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, value, gsum, msum,
+                             mgsum);
     }
     grad = gsum * g.norm;
     sv = msum * (g.norm * M_SQRT2);

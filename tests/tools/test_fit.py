@@ -183,6 +183,24 @@ def test_search_space_round_trip():
     assert dims[2].value(dims[2].unit([0.0, -1.0, 0.0])) == [0.0, 1.0, 0.0]  # sign-free direction
 
 
+
+def test_drop_distortion_octaves_keeps_the_kept_octaves_displacements():
+    """fbm.h divides by the sum of the weights g^k: each octave's displacement is distortion g^k / sum_k g^k; dropping
+    octaves must leave the kept ones' displacements as they were."""
+    p = {"distortion": 0.3, "distortion_octaves": 4, "distortion_gain": 0.6, "cell_density": 400.0}
+
+    def displacements(q):
+        w = [q["distortion_gain"] ** k for k in range(q["distortion_octaves"])]
+        return [q["distortion"] * x / sum(w) for x in w]
+
+    for keep in (1, 2, 3, 4):
+        d = fit.drop_distortion_octaves(p, keep)
+        assert d["distortion_octaves"] == keep and d["cell_density"] == 400.0
+        assert np.allclose(displacements(d), displacements(p)[:keep], rtol=1e-5)
+    for bad in (0, 5):
+        with pytest.raises(ValueError):
+            fit.drop_distortion_octaves(p, bad)
+
 def test_fit_errors(tmp_path):
     out = str(tmp_path / "f.json")
     proc = tool("fit", str(tmp_path / "none.png"), "-o", out)

@@ -81,10 +81,23 @@ def test_trusted_metrics_over_the_whole_set(scoring):
     assert len(rep["trusted"]) >= 2, rep["trusted"]
 
 
+def _record() -> dict:
+    with open(RECORD, encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def _folds(record: dict) -> dict[str, dict]:
+    """Each fold's parameters as the shipped preset's procedure ships a fit: with the record's cost "budget" (the
+    distortion's first octaves only, fit.drop_distortion_octaves), so a fold is scored as its full fit ships."""
+    octaves = record["budget"]["distortion_octaves"]
+    return {f["held_out"]: fit.drop_distortion_octaves(f["params"], octaves) for f in record["leave_one_out"]}
+
+
 NOT_YET = ("issue #15's leave-one-out proof holds on four of the five regions for the shipped fit's procedure (candidates "
            "recorded as the scans were, ruga fit --capture jpeg:90; skin-like bounds; four CMA-ES searches per fit and fold, "
-           "the ten best re-scored on pattern seeds 2 and 3): the fold that never saw the forehead loses to Voronoi F1 there "
-           "on seeds 5-7 (0.478 vs 0.428) and 23-25 (0.599) and ties it on 20-22 (0.424); the four others win on all three. "
+           "the ten best re-scored on pattern seeds 2 and 3; shipped with the record's budget): the fold that never saw the "
+           "forehead loses to Voronoi F1 there on seeds 5-7 (0.496 vs 0.428) and 23-25 (0.526) and wins on 20-22 (0.397); "
+           "the four others win on all three. "
            "The forehead's fine horizontal lines are what the four other regions do not show; docs/evaluation.md, "
            "'Blind to the recording', has the tables; strict, so it fails once it passes")
 
@@ -93,9 +106,7 @@ NOT_YET = ("issue #15's leave-one-out proof holds on four of the five regions fo
 def test_leave_one_out_beats_every_baseline(scoring):
     """Each fold's fit (on the four other skin exemplars) beats every baseline family, each at its best scale for
     that exemplar, on the held-out exemplar."""
-    with open(RECORD, encoding="utf-8") as fh:
-        record = json.load(fh)
-    folds = {f["held_out"]: f["params"] for f in record["leave_one_out"]}
+    folds = _folds(_record())
     assert sorted(folds) == sorted(SKINS)
     rows: dict[str, dict[str, float]] = {"fold fit (held out)": {}}
     for fam in BASELINES:
@@ -120,9 +131,7 @@ def test_fitted_microstructure_beats_the_hand_tuned_preset_and_gabor(scoring):
     hand_tuned = {**load_presets()["skin"]["ruga_microstructure"], **HAND_TUNED}
     old = scoring["losses"](hand_tuned)
     new = scoring["losses"](load_presets()["skin"]["ruga_microstructure"])
-    with open(RECORD, encoding="utf-8") as fh:
-        folds = {f["held_out"]: f["params"] for f in json.load(fh)["leave_one_out"]}
-    held = {n: scoring["losses"](p)[n] for n, p in folds.items()}
+    held = {n: scoring["losses"](p)[n] for n, p in _folds(_record()).items()}
     print(_table({"hand-tuned skin (before #15)": old, "shipped skin": new, "fold fit (held out)": held,
                   "gabor_iso": {n: scoring["baselines"][n]["gabor_iso"]["loss"] for n in SKINS}}, list(SKINS)))
     for n in SKINS:
@@ -134,7 +143,7 @@ def test_fitted_microstructure_beats_the_hand_tuned_preset_and_gabor(scoring):
 HAND_TUNED = {"cell_density": 2500, "jitter": 1.0, "sigma_t": 0.05, "furrow_profile": 1.0, "cell_octaves": 2,
               "cell_lacunarity": 2.5, "cell_gain": 0.35, "distortion": 0.25, "distortion_scale": 0.5, "tau_s": 0.2,
               "gabor_frequency": 800, "gabor_bandwidth": 1.0, "direction": [1, 0, 0], "pore_radius": 3e-05,
-              "pore_depth": 4e-05}
+              "pore_depth": 4e-05, "distortion_octaves": 3}
 
 
 def test_shipped_skin_preset_beats_every_baseline(scoring):
@@ -149,15 +158,20 @@ def test_shipped_skin_preset_beats_every_baseline(scoring):
 
 
 def test_shipped_skin_preset_is_the_committed_fit():
-    """presets.json's skin microstructure is the fit's parameters (with the literature octave)."""
-    with open(RECORD, encoding="utf-8") as fh:
-        record = json.load(fh)
+    """presets.json's skin microstructure is the fit's parameters, with the literature octave and the cost budget
+    (the distortion's first two octaves at their fitted displacements)."""
+    record = _record()
     shipped = load_presets()["skin"]["ruga_microstructure"]
     octave = record["literature_octave"]
     assert set(octave) == {"cell_octaves", "cell_lacunarity", "cell_gain"} and record["fitted"]["cell_octaves"] == 1
     assert set(shipped) == set(record["fitted"])
-    for k, v in record["fitted"].items():
-        assert shipped[k] == octave.get(k, v), (k, shipped[k], v)
+    expected = fit.drop_distortion_octaves({**record["fitted"], **octave}, record["budget"]["distortion_octaves"])
+    for k, v in expected.items():
+        assert shipped[k] == v, (k, shipped[k], v)
+    # the drop keeps the kept octaves' displacements: 1 + g of 1 + g + g^2 of the fitted amplitude (g = 0.5)
+    g = record["fitted"]["distortion_gain"]
+    assert shipped["distortion_octaves"] == 2 and record["fitted"]["distortion_octaves"] == 3
+    assert shipped["distortion"] == pytest.approx(record["fitted"]["distortion"] * (1 + g) / (1 + g + g * g), rel=1e-5)
     # the added octave's cells: the literature's 100-250 um corneocyte clusters (plateaus 0.5 / density apart,
     # docs/evaluation.md), below the scan's 2-texel scale of 0.24 mm
     plateau = 0.5 / (shipped["cell_density"] * shipped["cell_lacunarity"])

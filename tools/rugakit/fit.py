@@ -803,6 +803,20 @@ def preset_entry(fs: FitSetup, best: dict[str, Any], summary: str) -> dict[str, 
     return entry
 
 
+def drop_distortion_octaves(params: dict[str, Any], octaves: int) -> dict[str, Any]:
+    """``params`` with the domain distortion cut to its first ``octaves`` octaves, their displacements unchanged.
+
+    The fBm (include/ruga/noise/fbm.h) divides its sum by that of the octaves' weights g^k, so keeping n of N
+    octaves at the same absolute amplitude scales ``distortion`` by sum_{k<n} g^k / sum_{k<N} g^k. Used to ship a
+    fit under the cost budget (data/fit/skin_fit.json, "budget")."""
+    n = int(params["distortion_octaves"])
+    if not 1 <= octaves <= n:
+        raise ValueError(f"cannot keep {octaves} of {n} distortion octaves")
+    g = float(params["distortion_gain"])
+    kept, total = sum(g ** k for k in range(octaves)), sum(g ** k for k in range(n))
+    return {**params, "distortion_octaves": octaves, "distortion": _sig(float(params["distortion"]) * kept / total)}
+
+
 # -------------------------------------------------------------------------------------- baselines
 def baseline_images(res: int, texel: float, seed: int = 7) -> list[tuple[str, str, np.ndarray]]:
     """Plain textures a user might reach for instead of the microstructure, each over a few feature sizes:

@@ -183,7 +183,6 @@ def test_search_space_round_trip():
     assert dims[2].value(dims[2].unit([0.0, -1.0, 0.0])) == [0.0, 1.0, 0.0]  # sign-free direction
 
 
-
 def test_drop_distortion_octaves_keeps_the_kept_octaves_displacements():
     """fbm.h divides by the sum of the weights g^k: each octave's displacement is distortion g^k / sum_k g^k; dropping
     octaves must leave the kept ones' displacements as they were."""
@@ -200,6 +199,7 @@ def test_drop_distortion_octaves_keeps_the_kept_octaves_displacements():
     for bad in (0, 5):
         with pytest.raises(ValueError):
             fit.drop_distortion_octaves(p, bad)
+
 
 def test_fit_errors(tmp_path):
     out = str(tmp_path / "f.json")

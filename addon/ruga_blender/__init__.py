@@ -120,7 +120,7 @@ class RUGA_OT_add_network(bpy.types.Operator):
         rest, warnings = core.resolve_rest(ob, self.rest_attribute, fallback="NONE")
         try:
             made = core.build_network(nt, core.active_uv_map(ob), rest_attribute=rest,
-                                      masks=core.wiring.mask_attributes(ob))
+                                      primvars=core.wiring.primvar_attributes(ob))
         except (RuntimeError, OSError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}

@@ -220,10 +220,11 @@ def active_uv_map(ob: bpy.types.Object | None) -> str:
 
 def build_network(nt: bpy.types.NodeTree, uv_map: str, shaders: list[str] | None = None,
                   params: dict | None = None, rest_attribute: str = REST_ATTRIBUTE,
-                  location: tuple[float, float] = (-900.0, 300.0), masks: list[str] | tuple[str, ...] = ()) -> dict:
+                  location: tuple[float, float] = (-900.0, 300.0), primvars: list[str] | tuple[str, ...] = ()) -> dict:
     """Add the Ruga Script nodes to ``nt``: each bound to the rest pose (one Attribute node reading
-    ``rest_attribute``) and the UV map (one UV Map node), the painted region ``masks`` the mesh stores
-    (wiring.mask_attributes: ``region``, ``region2``) into the inputs of their names (wiring.bind_masks), later
+    ``rest_attribute``) and the UV map (one UV Map node), the ``primvars`` the mesh stores (wiring.primvar_attributes:
+    the painted regions ``region``, ``region2``, the per-vertex strain ``strain_diag``, ``strain_offdiag``) into the
+    inputs of their names (wiring.bind_primvars), later
     shaders fed by earlier ones (wiring.link_layers). Returns ``{shader name: node}`` (plus ``"_attribute"``,
     ``"_uv"``)."""
     net = network()
@@ -240,7 +241,7 @@ def build_network(nt: bpy.types.NodeTree, uv_map: str, shaders: list[str] | None
         node.location = (x + 300 * i, y)
         _update_script(node)
         attr, uvn = wiring.bind_geometry(nt, node, rest_attribute, uv_map, attr, uvn)
-        for i_mask, linked in enumerate(wiring.bind_masks(nt, node, masks)):
+        for i_mask, linked in enumerate(wiring.bind_primvars(nt, node, primvars)):
             node.inputs[linked].links[0].from_node.location = (x - 250, y - 400 - 150 * i_mask)
         for key, value in ((params or {}).get(name) or {}).items():
             sock = node.inputs.get(key)
@@ -337,7 +338,7 @@ def preset_material(preset: str, ob: bpy.types.Object | None = None, uv_map: str
     nt = mat.node_tree
     nt.nodes.clear()
     made = build_network(nt, uv_map if uv_map is not None else active_uv_map(ob), params=spec, rest_attribute=rest,
-                         masks=wiring.mask_attributes(ob))
+                         primvars=wiring.primvar_attributes(ob))
     bsdf = nt.nodes.new("ShaderNodeBsdfPrincipled")
     n_layers = len([k for k in made if not k.startswith("_")])
     bsdf.location = (-900 + 300 * n_layers, 300)

@@ -412,7 +412,7 @@ def fig5_face(out: str, w: int, h: int, spp: int) -> str:
 
     The face is read through its painted skin regions (``FACE_REGIONS``, made by ``tools/ruga facemask``): the
     primvars ``region`` (eye corners) and ``region2`` (cheeks) become mesh attributes that the harness wires into
-    the wrinkles' Region Mask and Region 2 Mask (wiring.bind_masks); forehead skin elsewhere."""
+    the wrinkles' Region Mask and Region 2 Mask (wiring.bind_primvars); forehead skin elsewhere."""
     from PIL import Image
 
     from .harness import Session, ShaderInterface

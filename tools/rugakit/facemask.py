@@ -29,7 +29,6 @@ renamed into place. Painting a different head by hand: keep the channel meaning 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from typing import Any
@@ -143,25 +142,19 @@ def mask_texture(mesh: Any, masks: dict[str, np.ndarray], res: int, tile: int) -
 
 def write_layer(path: str, face: str, prim: str, masks: dict[str, np.ndarray], record: dict[str, Any]) -> None:
     """A USD layer sublayering ``face`` (relative path) with ``over`` ``prim``'s float vertex primvars, atomically."""
-    from .atomic import atomic_output
-    from .bpyenv import ensure_bpy_site
+    from .usdmesh import export_layer, overlay_layer
 
-    ensure_bpy_site()
+    layer = overlay_layer(path, face, "ruga:facemask", record,
+                          "Painted skin regions for ruga_wrinkles (tools/ruga facemask): region = periorbital skin "
+                          "(Region material), region2 = cheek (Region 2 material), the rest forehead skin")
     from pxr import Sdf, Vt
 
-    layer = Sdf.Layer.CreateAnonymous(".usda")
-    rel = os.path.relpath(os.path.abspath(face), os.path.dirname(os.path.abspath(path)))
-    layer.subLayerPaths.append(rel)
-    layer.customLayerData = {"ruga:facemask": json.dumps(record, sort_keys=True)}
-    layer.comment = ("Painted skin regions for ruga_wrinkles (tools/ruga facemask): region = periorbital skin "
-                     "(Region material), region2 = cheek (Region 2 material), the rest forehead skin")
     spec = Sdf.CreatePrimInLayer(layer, prim)  # "over" specs down to the mesh, no stage opened (nothing loaded)
     for name in MASKS:
         attr = Sdf.AttributeSpec(spec, f"primvars:{name}", Sdf.ValueTypeNames.FloatArray)
         attr.default = Vt.FloatArray([float(x) for x in np.round(masks[name], 6)])
         attr.SetInfo("interpolation", "vertex")
-    with atomic_output(path) as tmp:
-        layer.Export(tmp)
+    export_layer(layer, path)
 
 
 def write_texture(path: str, rgb: np.ndarray) -> None:

@@ -270,3 +270,30 @@ def facet_seams(h: np.ndarray, face_index: np.ndarray) -> float:
     lo, hi = spread(np.ones((5, 5), dtype=bool))
     same = (lo == hi) & (lo >= 0) & inner
     return float((lap[on].mean() - lap[same].mean()) / h[f >= 0].std())
+
+
+def ring_resample(h: np.ndarray, side: float, centre: tuple[float, float], rho0: float, rho1: float,
+                  phi1: float = 0.3, nr: int = 720, nphi: int = 600) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A square bake h of a plane `side` across (centred on the origin, row 0 at the top) resampled on rings about
+    `centre` (x, y): rows at polar angles in [-phi1, phi1] (from +y), columns at radii in [rho0, rho1] (bilinear).
+    Returns (samples (nphi, nr), radii, angles)."""
+    from scipy.ndimage import map_coordinates
+
+    n = h.shape[0]
+    rho, phi = np.linspace(rho0, rho1, nr), np.linspace(-phi1, phi1, nphi)
+    Rr, F = np.meshgrid(rho, phi)
+    x, y = centre[0] + Rr * np.sin(F), centre[1] + Rr * np.cos(F)
+    col, row = (x / side + 0.5) * n - 0.5, (0.5 - y / side) * n - 0.5
+    return map_coordinates(h, [row, col], order=1), rho, phi
+
+
+def half_correlation_lag(p: np.ndarray, dx: float, axis: int = 0) -> float:
+    """Lag (in the units of dx) at which the autocorrelation of p along `axis` (each line's mean removed,
+    overlap-normalised, averaged over the other axis) first falls below 1/2: the crests' coherence length."""
+    p = np.moveaxis(p, axis, 0)
+    n = p.shape[0]
+    pc = p - p.mean(axis=0, keepdims=True)
+    A = np.fft.fft(pc, 2 * n, axis=0)
+    c = np.fft.ifft(np.abs(A) ** 2, axis=0).real[:n].mean(axis=1) / np.arange(n, 0, -1)
+    c /= c[0]
+    return float(np.argmax(c < 0.5) * dx)

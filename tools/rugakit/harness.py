@@ -128,10 +128,10 @@ BINDINGS = ("param", "lookup", "none")
 
 def script_node(nt: Any, path: str, params: dict[str, Any] | None = None, quiet: bool = True,
                 strict: bool = True, rest_attribute: str = "Pref", bind: str = "param",
-                masks: tuple[str, ...] = ()) -> Any:
+                primvars: tuple[str, ...] = ()) -> Any:
     """A Script node for the compiled shader at `path` in node tree `nt`, its `Pref` input bound to the mesh
     attribute `rest_attribute` (Attribute node; only when `bind` is "param") and its `st` input to the UV map
-    st (UV Map node) — the binding contract —, the mesh's painted `masks` (wiring.MASK_NAMES it stores) into the
+    st (UV Map node) — the binding contract —, the mesh's `primvars` (wiring.PRIMVAR_INPUTS it stores) into the
     inputs of their names, and `params` set as socket values (unknown names are an error when `strict`)."""
     with silenced(quiet):
         import cycles.osl  # the add-on module that creates sockets from the .oso
@@ -146,10 +146,10 @@ def script_node(nt: Any, path: str, params: dict[str, Any] | None = None, quiet:
         raise RugaError(f"{path}: Cycles could not load the shader: {'; '.join(reports) or 'no outputs'}")
     if bind not in BINDINGS:
         raise RugaError(f"binding '{bind}' is not one of {', '.join(BINDINGS)}")
-    from .wiring import bind_geometry, bind_masks
+    from .wiring import bind_geometry, bind_primvars
 
     bind_geometry(nt, node, rest_attribute if bind == "param" else None, "st")
-    bind_masks(nt, node, masks)
+    bind_primvars(nt, node, primvars)
     for name, value in (params or {}).items():
         sock = node.inputs.get(name)
         if sock is None:
@@ -175,7 +175,7 @@ class BeautyMixin:
         previous = None
         for iface, params in layers:
             node = script_node(nt, iface.path, params, self.quiet, strict=False, rest_attribute=self.rest_attribute,
-                               bind=self.bind, masks=self.masks)
+                               bind=self.bind, primvars=self.primvars)
             if previous is not None:
                 link_layers(nt, previous, node, LAYER_LINKS)
             previous = node
@@ -346,7 +346,7 @@ class Session(BeautyMixin):
         self.material = None
         self.bind = "param"
         self.rest_attribute = "Pref"
-        self.masks: tuple[str, ...] = ()  # painted region masks every mesh stores (wiring.MASK_NAMES)
+        self.primvars: tuple[str, ...] = ()  # primvar inputs every mesh stores (wiring.PRIMVAR_INPUTS)
         self._iface: ShaderInterface | None = None
         _python_sigint()
 
@@ -375,9 +375,10 @@ class Session(BeautyMixin):
                             "pass one rest attribute name")
         self.bind = bind
         self.rest_attribute = names.pop() if names else "Pref"
-        from .wiring import MASK_NAMES
+        from .wiring import PRIMVAR_INPUTS
 
-        self.masks = tuple(n for n in MASK_NAMES if stage.meshes and all(n in md.masks for md in stage.meshes))
+        self.primvars = tuple(n for n in PRIMVAR_INPUTS
+                              if stage.meshes and all(n in md.masks or n in md.strain for md in stage.meshes))
         for ob in list(self.objects) + [c for pair in getattr(self, "_cages", []) for c in pair if c]:
             bpy.data.objects.remove(ob, do_unlink=True)
         self.objects, self._cages, self._levels = [], [], subdiv_levels
@@ -421,6 +422,7 @@ class Session(BeautyMixin):
         uv.data.foreach_set("uv", np.nan_to_num(st).astype(np.float32).ravel())
         for mname, values in md.masks.items():  # painted masks: point attributes, subdivided like P
             me.attributes.new(mname, "FLOAT", "POINT").data.foreach_set("value", _finite(values).astype(np.float32))
+        _set_strain(me, md)
         me.update(calc_edges=True)
         me.validate(verbose=False, clean_customdata=False)
         return me
@@ -454,10 +456,13 @@ class Session(BeautyMixin):
                 raise RugaError(f"mesh {md.path}: point count changes over time "
                                 f"({len(target.data.vertices)} -> {len(md.points)})")
             target.data.vertices.foreach_set("co", _finite(md.points).astype(np.float32).ravel())
+            _set_strain(target.data, md)
             target.data.update()
             if cage_def is not None:
                 sub = self._evaluated(cage_def)
                 ob.data.vertices.foreach_set("co", _verts_of(sub).astype(np.float32).ravel())
+                for name in md.strain:  # the subdivided strain, as P
+                    _set_vectors(ob.data.attributes[name], _vectors_of(sub.attributes[name]))
                 ob.data.update()
                 self.bpy.data.meshes.remove(sub)
 
@@ -475,7 +480,7 @@ class Session(BeautyMixin):
         """(Re)build the material: Script node with Pref/st bound, parameters set, Emission output."""
         mat, nt = self._fresh_material("ruga_material")
         script = script_node(nt, iface.path, params, self.quiet, rest_attribute=self.rest_attribute, bind=self.bind,
-                             masks=self.masks)
+                             primvars=self.primvars)
         emission = nt.nodes.new("ShaderNodeEmission")
         emission.inputs["Strength"].default_value = 1.0
         out = nt.nodes.new("ShaderNodeOutputMaterial")
@@ -692,3 +697,18 @@ def _finite(a: np.ndarray) -> np.ndarray:
 
 def _set_vectors(attribute: Any, values: np.ndarray) -> None:
     attribute.data.foreach_set("vector", _finite(values).astype(np.float32).ravel())
+
+
+def _vectors_of(attribute: Any) -> np.ndarray:
+    """(N,3) values of a FLOAT_VECTOR attribute."""
+    out = np.empty(len(attribute.data) * 3, np.float32)
+    attribute.data.foreach_get("vector", out)
+    return out.reshape(-1, 3).astype(np.float64)
+
+
+def _set_strain(me: Any, md: Any) -> None:
+    """The mesh's per-vertex strain primvars (usdmesh.STRAIN_PRIMVARS, when authored) as point attributes of the
+    same names, created or updated, which ruga_wrinkles looks up (strain_source)."""
+    for name, values in md.strain.items():
+        attr = me.attributes.get(name) or me.attributes.new(name, "FLOAT_VECTOR", "POINT")
+        _set_vectors(attr, values)

@@ -14,7 +14,10 @@ The contract (what :func:`read_stage` accepts):
   stage's start time code, and a note says so;
 - optional painted region masks: the float primvars of :data:`MASK_PRIMVARS` (``primvars:region`` and
   ``primvars:region2``, ``vertex`` interpolation, one value per point; the wrinkles' Region Mask and Region 2 Mask,
-  matched by name as a renderer binds a primvar to a ``lockgeom = 0`` parameter) land in :attr:`MeshData.masks`.
+  matched by name as a renderer binds a primvar to a ``lockgeom = 0`` parameter) land in :attr:`MeshData.masks`;
+- optional per-vertex strain: the vector primvars of :data:`STRAIN_PRIMVARS` and :data:`STRAIN_CURVATURE`
+  (``vertex`` interpolation, one value per point, at the frame; ``tools/ruga strain`` authors them) land in
+  :attr:`MeshData.strain`; the harness binds them to the ruga_wrinkles parameters of their names.
 
 Spaces: :attr:`MeshData.points` and :attr:`MeshData.rest` are both in OBJECT space, as authored; the prim's
 local-to-world transform at the frame is :attr:`MeshData.transform` (:meth:`MeshData.world_points` applies
@@ -40,6 +43,10 @@ from .errors import RugaError
 REST_PRIMVARS = ("Pref", "__Pref", "pref", "rest_position")  # looked up in this order
 #: Float primvars read as painted masks, named as the ruga_wrinkles parameters they feed (issue #16).
 MASK_PRIMVARS = ("region", "region2")
+#: Vector primvars of the per-vertex Green-Lagrange strain (rugakit.strain; both or neither) and, optional with them,
+#: the curvature of its compression field (kappa d).
+STRAIN_PRIMVARS = ("strain_diag", "strain_offdiag")
+STRAIN_CURVATURE = "strain_curvature"
 _FLOAT2_TYPES = ("GfVec2f", "GfVec2d", "GfVec2h")  # float2/texCoord2f and their double/half forms
 _FLOAT3_TYPES = ("GfVec3f", "GfVec3d", "GfVec3h")
 
@@ -60,6 +67,7 @@ class MeshData:
     animated: bool = False  # points has more than one time sample
     transform: np.ndarray = field(default_factory=lambda: np.eye(4))  # local-to-world at the frame (row vectors)
     masks: dict[str, np.ndarray] = field(default_factory=dict)  # MASK_PRIMVARS present: name -> (N,) values
+    strain: dict[str, np.ndarray] = field(default_factory=dict)  # STRAIN_PRIMVARS (both or none): name -> (N,3)
 
     @property
     def rest_name(self) -> str:
@@ -267,6 +275,26 @@ def _read_mesh(prim: Any, time: Any, rest_time: Any, where: str, notes: list[str
             raise RugaError(f"{where}: primvars:{name} has {mvals.shape[0]} values for {n} points")
         masks[name] = mvals
 
+    strain = {}
+    for name in STRAIN_PRIMVARS + (STRAIN_CURVATURE,):
+        sp = api.GetPrimvar(name)
+        if not (sp and sp.HasAuthoredValue()):
+            continue
+        stype = sp.GetTypeName()
+        if not (stype.isArray and stype.scalarType.type.typeName in _FLOAT3_TYPES):
+            raise RugaError(f"{where}: primvars:{name} has type {stype} (expected vector3f[])")
+        if sp.GetInterpolation() not in ("vertex", "varying"):
+            raise RugaError(f"{where}: primvars:{name} has interpolation '{sp.GetInterpolation()}' (expected vertex)")
+        svals = _as_array(sp.ComputeFlattened(time), np.float64, 3)
+        if svals.shape[0] != n:
+            raise RugaError(f"{where}: primvars:{name} has {svals.shape[0]} values for {n} points")
+        strain[name] = svals
+    if strain and not all(s in strain for s in STRAIN_PRIMVARS):
+        have = [s for s in STRAIN_PRIMVARS + (STRAIN_CURVATURE,) if s in strain]
+        raise RugaError(f"{where}: primvars:{have[0]} without primvars:"
+                        f"{[s for s in STRAIN_PRIMVARS if s not in strain][0]} (the strain needs both of "
+                        f"{', '.join(STRAIN_PRIMVARS)})")
+
     animated = mesh.GetPointsAttr().GetNumTimeSamples() > 1
     return MeshData(
         path=path,
@@ -281,6 +309,7 @@ def _read_mesh(prim: Any, time: Any, rest_time: Any, where: str, notes: list[str
         transform=m,
         animated=animated,
         masks=masks,
+        strain=strain,
     )
 
 
@@ -356,3 +385,31 @@ def read_stage(path: str, frame: float | None = None) -> StageData:
         notes=notes,
         frame=None if time.IsEarliestTime() or time.IsDefault() else float(time.GetValue()),
     )
+
+
+def overlay_layer(path: str, scene: str, key: str, record: dict[str, Any], comment: str) -> Any:
+    """A new anonymous text layer to be written at `path` that sublayers `scene` (by its path relative to `path`'s
+    directory), its custom layer data ``{key: record as JSON}`` and `comment`: the start of a layer that adds
+    primvars to a scene's meshes with ``over`` specs (tools/ruga facemask, tools/ruga strain). Write it with
+    :func:`export_layer`."""
+    import json
+
+    from .bpyenv import ensure_bpy_site
+
+    ensure_bpy_site()
+    from pxr import Sdf
+
+    layer = Sdf.Layer.CreateAnonymous(".usda")
+    layer.subLayerPaths.append(os.path.relpath(os.path.abspath(scene), os.path.dirname(os.path.abspath(path))))
+    layer.customLayerData = {key: json.dumps(record, sort_keys=True)}
+    layer.comment = comment
+    return layer
+
+
+def export_layer(layer: Any, path: str) -> None:
+    """Write `layer` to `path` through a temporary file (a failed run leaves `path` untouched)."""
+    from .atomic import atomic_output
+
+    with atomic_output(path) as tmp:
+        if not layer.Export(tmp):
+            raise RugaError(f"{path}: USD could not write the layer")

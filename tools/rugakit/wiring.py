@@ -9,9 +9,11 @@ rugakit, not even bpy: every function works on the node tree, nodes and object i
   the rest-pose attribute, its ``st`` input from a UV Map node. Under Cycles a shader's own
   ``getattribute()`` sees a mesh attribute only when some node of the material requests it, so the
   attribute must be named here (see :func:`rest_attribute`);
-- painted region masks (issue #16): a mesh attribute named as a Script node input of :data:`MASK_NAMES`
-  (``region``, ``region2``: the USD primvars of those names, or a user's painted attribute) feeds that input
-  through an Attribute node (:func:`bind_masks`), as a renderer binds a primvar to a ``lockgeom = 0`` parameter;
+- primvar inputs (issue #16): a mesh attribute named as a Script node input of :data:`PRIMVAR_INPUTS` — the
+  painted region masks (``region``, ``region2``) and the per-vertex strain (``strain_diag``, ``strain_offdiag``,
+  ``strain_curvature``; ``tools/ruga strain``): the USD primvars of those names, or a user's attribute — feeds
+  that input through an Attribute node (:func:`bind_primvars`), as a renderer binds a primvar to a
+  ``lockgeom = 0`` parameter;
 - layering: a later shader's inputs from an earlier one's outputs (``layer_links``, harness.LAYER_LINKS);
 - the Principled BSDF: the preset's ``material`` values (``sockets``, harness.MATERIAL_SOCKETS), the last
   layer's ``bump_normal`` into Normal and, with bump-to-roughness, its ``roughness`` into Roughness,
@@ -29,6 +31,11 @@ REST_NAMES = ("Pref", "__Pref", "pref", "rest_position")
 BLENDER_REST = "rest_position"
 #: Mesh attributes that feed the ruga_wrinkles inputs of the same name (the painted skin regions, issue #16).
 MASK_NAMES = ("region", "region2")
+#: Mesh attributes of the per-vertex Green-Lagrange strain (rugakit.strain) that feed the ruga_wrinkles inputs of
+#: the same name (strain_source: continuous strain across triangles).
+STRAIN_NAMES = ("strain_diag", "strain_offdiag", "strain_curvature")
+#: Every attribute bound to the input of its name (Fac into a float input, Vector into a vector one).
+PRIMVAR_INPUTS = MASK_NAMES + STRAIN_NAMES
 #: Cycles' Principled BSDF: alpha_v / alpha_u = 1 - ANISO_SCALE * Anisotropic (docs/b2r.md).
 ANISO_SCALE = 0.9
 
@@ -69,22 +76,25 @@ def bind_geometry(nt: Any, node: Any, rest: str | None, uv_map: str, attr: Any =
     return attr, uvn
 
 
-def mask_attributes(ob: Any) -> list[str]:
-    """The :data:`MASK_NAMES` that ``ob``'s mesh stores as attributes, in that order."""
+def primvar_attributes(ob: Any) -> list[str]:
+    """The :data:`PRIMVAR_INPUTS` that ``ob``'s mesh stores as attributes, in that order (the strain only when its
+    two tensor attributes are there)."""
     attrs = getattr(getattr(ob, "data", None), "attributes", None)
-    return [name for name in MASK_NAMES if attrs is not None and attrs.get(name) is not None]
+    found = [name for name in PRIMVAR_INPUTS if attrs is not None and attrs.get(name) is not None]
+    return found if all(n in found for n in STRAIN_NAMES[:2]) else [n for n in found if n not in STRAIN_NAMES]
 
 
-def bind_masks(nt: Any, node: Any, names: list[str] | tuple[str, ...]) -> list[str]:
+def bind_primvars(nt: Any, node: Any, names: list[str] | tuple[str, ...]) -> list[str]:
     """Link each of ``names`` that is an input of ``node`` to an Attribute node (type Geometry) reading the
-    mesh attribute of that name (its Fac). Returns the inputs linked."""
+    mesh attribute of that name (its Vector into a vector input, else its Fac). Returns the inputs linked."""
     linked = []
     for name in names:
         if name in node.inputs:
             attr = nt.nodes.new("ShaderNodeAttribute")
             attr.attribute_type = "GEOMETRY"
             attr.attribute_name = name
-            nt.links.new(attr.outputs["Fac"], node.inputs[name])
+            out = "Vector" if node.inputs[name].type == "VECTOR" else "Fac"
+            nt.links.new(attr.outputs[out], node.inputs[name])
             linked.append(name)
     return linked
 

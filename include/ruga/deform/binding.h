@@ -19,6 +19,16 @@
 // "analysis space" is a similarity of object space: strains are unchanged by s, directions are in object
 // orientation, and the patterns evaluated on the rest pose in it stay glued when the object moves.
 //
+// Per-vertex strain (strain_source). A linear mesh's Jacobians are constant per triangle, so the strain from
+// derivatives steps at triangle edges (docs/folds.md). A host that knows the mesh can hand the shader the
+// Green-Lagrange strain E = (F^T F - I)/2 per vertex, in object space (of the rest pose, whatever pref_space
+// says: the space the shader compares P and the rest pose in), as two vector primvars interpolated across the
+// faces, bound to the parameters of their names (lockgeom = 0, as the region masks): strain_diag (E_xx, E_yy,
+// E_zz) and strain_offdiag (E_xy, E_xz, E_yz); `tools/ruga strain` authors them on a USD stage. Unbound,
+// strain_diag keeps its default (-1, -1, -1), which no strain can be (E_ii = (|F e_i|^2 - 1)/2 >= -1/2). They are
+// parameters, not getattribute lookups, because a lookup that finds nothing costs Cycles about 340 ns a name per
+// shading sample (measured: +1350 ns for the two names in both forms, half a network's cost).
+//
 // UV map (uv_source). "st": the shader's `st` parameter; "primvar": getattribute of `st` / `uv` as a point
 // or as float[2] (RenderMan's and USD's two-float primvar, which does not bind to a point parameter by
 // name and type), else two float primvars `s` and `t`; "uv": the renderer's (u, v) (Arnold's UV set; in Cycles and RenderMan they are surface
@@ -36,6 +46,12 @@
 #define RUGA_REST___PREF 3
 #define RUGA_REST_PREF_USD 4
 #define RUGA_REST_POSITION 5
+
+// strain_source values (and the strain_binding output: 0 derivatives, 1 the vertex primvars)
+#define RUGA_STRAIN_AUTO 0
+#define RUGA_STRAIN_DERIVATIVES 1
+#define RUGA_STRAIN_VERTEX 2
+#define RUGA_STRAIN_UNBOUND -1.0  // strain_diag's default, per component
 
 // uv_source values (and the uv_binding output: 0 none, then these)
 #define RUGA_UV_AUTO 0
@@ -76,6 +92,14 @@ int ruga_bind_rest(point Pref, output point rest)
         return RUGA_REST_POSITION;
     rest = Pref;
     return RUGA_REST_NONE;
+}
+
+// 1 when the per-vertex strain parameters carry a tensor: strain_diag is not its default (a real one sums to at
+// least -3/2, the default to -3) and both are finite.
+int ruga_strain_bound(vector e_diag, vector e_off)
+{
+    return e_diag[0] + e_diag[1] + e_diag[2] > 2.25 * RUGA_STRAIN_UNBOUND &&
+           isfinite(e_diag[0] + e_diag[1] + e_diag[2] + e_off[0] + e_off[1] + e_off[2]);
 }
 
 // One UV attribute name as a point or as float[2].

@@ -81,9 +81,8 @@ void ruga_fallback_directions(vector a, vector b, vector n, output vector d1, ou
     d2 = (length(c) > 0.0 && isfinite(length(c))) ? normalize(c) : (fabs(d1[2]) < 0.9 ? normalize(cross(vector(0, 0, 1), d1)) : vector(0, 1, 0));
 }
 
-// Strain of the map rest -> deformed from the two Jacobians (columns d/ds, d/dt).
-ruga_deformation ruga_strain_from_jacobians(vector dPref_ds, vector dPref_dt, vector dP_ds, vector dP_dt,
-                                            int model, int measure)
+// The deformation record for the two Jacobians with zero strain (valid = 0): what degenerate input yields.
+ruga_deformation ruga_deformation_none(vector dPref_ds, vector dPref_dt, vector dP_ds, vector dP_dt)
 {
     ruga_deformation r;
     r.dPref_ds = dPref_ds;
@@ -101,12 +100,15 @@ ruga_deformation ruga_strain_from_jacobians(vector dPref_ds, vector dPref_dt, ve
     r.stretch_st = vector(1, 0, 0);
     r.compression_st = vector(0, 1, 0);
     ruga_fallback_directions(dPref_ds, dPref_dt, r.n_rest, r.stretch_dir, r.compression_dir);
+    return r;
+}
 
-    ruga_sym2 G = ruga_first_fundamental_form(dPref_ds, dPref_dt);  // Eq. 1, rest
-    ruga_sym2 g = ruga_first_fundamental_form(dP_ds, dP_dt);        // Eq. 1, deformed
-    // determinants as squared cross products: no cancellation, so sigma2 of extreme squashes stays accurate
-    vector cr = cross(dPref_ds, dPref_dt), cd = cross(dP_ds, dP_dt);
-    float detG = dot(cr, cr), detg = dot(cd, cd);
+// Strain from the two first fundamental forms G (rest) and g (deformed) over the UV map (Eq. 1), with their
+// determinants; the rest Jacobian lifts the directions (Eq. 5). The deformed Jacobian is only recorded.
+ruga_deformation ruga_strain_from_forms(ruga_sym2 G, float detG, ruga_sym2 g, float detg, vector dPref_ds,
+                                        vector dPref_dt, vector dP_ds, vector dP_dt, int model, int measure)
+{
+    ruga_deformation r = ruga_deformation_none(dPref_ds, dPref_dt, dP_ds, dP_dt);
     // The rest pose must be a proper surface (principal lengths within 1e6 of each other); the deformed one
     // may be squashed or stretched up to the 1e6 clamp of the principal stretches in either direction.
     if (!ruga_metric_valid(G, detG, RUGA_REST_RATIO) || !ruga_metric_valid(g, detg, RUGA_DEFORMED_RATIO))
@@ -152,6 +154,40 @@ ruga_deformation ruga_strain_from_jacobians(vector dPref_ds, vector dPref_dt, ve
     return r;
 }
 
+// Strain of the map rest -> deformed from the two Jacobians (columns d/ds, d/dt).
+ruga_deformation ruga_strain_from_jacobians(vector dPref_ds, vector dPref_dt, vector dP_ds, vector dP_dt,
+                                            int model, int measure)
+{
+    ruga_sym2 G = ruga_first_fundamental_form(dPref_ds, dPref_dt);  // Eq. 1, rest
+    ruga_sym2 g = ruga_first_fundamental_form(dP_ds, dP_dt);        // Eq. 1, deformed
+    // determinants as squared cross products: no cancellation, so sigma2 of extreme squashes stays accurate
+    vector cr = cross(dPref_ds, dPref_dt), cd = cross(dP_ds, dP_dt);
+    return ruga_strain_from_forms(G, dot(cr, cr), g, dot(cd, cd), dPref_ds, dPref_dt, dP_ds, dP_dt, model, measure);
+}
+
+// C a for the symmetric 3x3 C = I + 2 E, E given as its diagonal (xx, yy, zz) and off-diagonal (xy, xz, yz).
+vector ruga_cauchy_green_apply(vector e_diag, vector e_off, vector a)
+{
+    return a + 2.0 * vector(e_diag[0] * a[0] + e_off[0] * a[1] + e_off[1] * a[2],
+                            e_off[0] * a[0] + e_diag[1] * a[1] + e_off[2] * a[2],
+                            e_off[1] * a[0] + e_off[2] * a[1] + e_diag[2] * a[2]);
+}
+
+// Strain from a host-supplied Green-Lagrange tensor E = (F^T F - I)/2 of the rest pose (3x3, in the space of
+// the rest Jacobian a = dX/ds, b = dX/dt, up to scale): for a rest tangent w, |F w|^2 = w^T (I + 2 E) w, so the
+// deformed first fundamental form is g = J^T (I + 2 E) J with J = [a b] (Eq. 1 without the deformed Jacobian).
+// A per-vertex E interpolated across the triangles makes the strain and its directions continuous where
+// the Jacobians of a linear mesh are constant per triangle (docs/folds.md).
+ruga_deformation ruga_strain_from_green(vector a, vector b, vector e_diag, vector e_off, vector dP_ds,
+                                        vector dP_dt, int model, int measure)
+{
+    ruga_sym2 G = ruga_first_fundamental_form(a, b);
+    vector Ca = ruga_cauchy_green_apply(e_diag, e_off, a), Cb = ruga_cauchy_green_apply(e_diag, e_off, b);
+    ruga_sym2 g = ruga_sym2_make(dot(a, Ca), 0.5 * (dot(a, Cb) + dot(b, Ca)), dot(b, Cb));
+    vector cr = cross(a, b);
+    return ruga_strain_from_forms(G, dot(cr, cr), g, ruga_det(g), a, b, dP_ds, dP_dt, model, measure);
+}
+
 // The full analysis in the shading context: Jacobians of the UV map at the rest pose (Pref) and the deformed
 // pose (P) from screen-space derivatives, then the strain. Degenerate input yields valid = 0 with zero strain.
 ruga_deformation ruga_deformation_analysis(point Pdef, point Prest, point st, int model, int measure)
@@ -161,6 +197,19 @@ ruga_deformation ruga_deformation_analysis(point Pdef, point Prest, point st, in
     ruga_jacobian(Dx(Prest), Dy(Prest), dst_dx, dst_dy, a, b);
     ruga_jacobian(Dx(Pdef), Dy(Pdef), dst_dx, dst_dy, c, d);
     return ruga_strain_from_jacobians(a, b, c, d, model, measure);
+}
+
+// The same with the strain from the host's per-vertex Green-Lagrange tensor (ruga_strain_from_green), given in
+// object space (binding.h); analysis space is a similarity of it, whose scale cancels in g G^-1. The deformed
+// Jacobian is still taken from P (bump, displacement, b2r).
+ruga_deformation ruga_deformation_analysis_green(point Pdef, point Prest, point st, vector e_diag, vector e_off,
+                                                 int model, int measure)
+{
+    vector dst_dx = Dx(st), dst_dy = Dy(st);
+    vector a, b, c, d;
+    ruga_jacobian(Dx(Prest), Dy(Prest), dst_dx, dst_dy, a, b);
+    ruga_jacobian(Dx(Pdef), Dy(Pdef), dst_dx, dst_dy, c, d);
+    return ruga_strain_from_green(a, b, e_diag, e_off, c, d, model, measure);
 }
 
 #endif  // RUGA_DEFORM_STRAIN_H

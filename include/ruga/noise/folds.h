@@ -87,7 +87,8 @@ float ruga_fold_localised_gain(float beta)
 }
 
 // One fold field: rms amplitude `amp` at frequency f (cycles per domain unit), crest elongation L, sharpness s,
-// on the domain point q (rest pose, or scaled st when dims = 2) across direction dir (unit). Faded by the
+// on the domain point q (rest pose, or scaled st when dims = 2) across direction dir (unit), its crests curved by
+// kappa along crest_dir (gabor.h, "Curved crests"; kappa = 0: straight, crest_dir unused). Faded by the
 // footprint filter (gain at f, Lagae & Drettakis 2011); the sharpness fades with it (the crease's harmonics are
 // the first the footprint loses). Returns the height amp gain y(n(q')), q' = q + the micro-movement drift, and
 // its exact gradient with respect to q' (grad; the drift's own slope, below micro_movement, is left out as
@@ -98,9 +99,9 @@ float ruga_fold_localised_gain(float beta)
 // beta > 0 adds the subharmonic of period doubling (fold localisation, below), with share beta^2 / (1 + beta^2) of
 // the variance before the profile; beta = 0 is the field as before, bit for bit.
 float ruga_fold_field_localised(float amp, float f, float f_grid, float s, float beta, float bandwidth,
-                                float impulses, int seed, float L, int dims, point q, vector dir, vector dqdx,
-                                vector dqdy, float filter_width, float micro_movement, float micro_time,
-                                output vector grad, output float gain, output ruga_gabor_params g)
+                                float impulses, int seed, float L, int dims, point q, vector dir, float kappa,
+                                vector crest_dir, vector dqdx, vector dqdy, float filter_width, float micro_movement,
+                                float micro_time, output vector grad, output float gain, output ruga_gabor_params g)
 {
     grad = vector(0);
     gain = 1.0;
@@ -113,6 +114,11 @@ float ruga_fold_field_localised(float amp, float f, float f_grid, float s, float
     }
     g = ruga_gabor_setup_crest(f_grid, bandwidth, impulses, seed, dims, L);
     g.f = max(f, 1e-6);  // the carrier (= f_grid unless the wavelength follows the strain)
+    // curved crests (gabor.h): kappa, the crests' curvature along crest_dir, bounded to radii beyond the kernel's
+    // reach (its cell size r L), where the circles' centre stays outside every kernel reaching q
+    float kmax = 0.99 / (g.r * g.L);
+    g.kappa = clamp(kappa, -kmax, kmax);
+    g.tc = crest_dir;
     if (!(amp * gain > 0.0))  // early out: nothing compressed, or nothing the footprint can resolve
         return 0.0;
     point qm = q;

@@ -52,6 +52,28 @@
 // product, and the normalisation, do not depend on L. L = 1 is the isotropic kernel above, term for term.
 
 //
+// Curved crests (issue #16: folds following a curved compression field). Each kernel's carrier is straight: drawn
+// along the direction d at the shading point, its crests leave a crest line of curvature kappa by s^2 kappa / 2 at a
+// distance s along it, so on a turning field the crests stay coherent for fewer wavelengths than on a straight one
+// (docs/folds.md). With kappa and the crest tangent t at the shading point p, the carrier is measured on the
+// circles about the centre of curvature o = p - d / kappa instead of on the lines across d: with x = p - c,
+//     xc = 1/kappa - |d/kappa - x| = (2 xd - kappa (xd^2 + xt^2)) / (1 + sqrt(S)),   S = (1 - kappa xd)^2 + (kappa xt)^2,
+// xd = d.x, xt = t.x (the form without the division is exact at kappa = 0: xc = xd, the straight carrier bit for bit).
+// For a field turning about o (d = (p - o)/|p - o|, kappa = 1/|p - o|) xc = |p - o| - |c - o|: every kernel's
+// crests are the rings (the parabola xd - kappa xt^2 / 2, the same to second order in x, measured the same), and
+// the carrier's gradient in p with the rings' centre held is d, as for the straight carrier. The envelope follows
+// the rings too: Q = xc^2 + (|x|^2 - xc^2) / L^2, |x|^2 - xc^2 being about the squared distance along the ring
+// (|p - c|^2 = xc^2 + 2 |p - o| |c - o| (1 - cos angle)), so a kernel's elongation lies along its ring rather than
+// along the tangent at p; its gradient iL2 x + (1 - iL2) xc d, as before with xd -> xc (the direction's own
+// variation is left out, as it always was). Measured (tests/shaders/unit_gabor, the fold presets' kernel,
+// bandwidth 0.3 and crest 1.25, on rings of 10-16 wavelengths): the correlation along the rings halves at 1.36
+// wavelengths against 1.61 along straight crests and 1.00 with the straight carrier on the rings (the envelope
+// on the rings adds 1 % of that); on bend_rings' 15-22 wavelengths the folds keep 0.97 of the straight field's
+// (tests/shaders/strain_vertex). What is left at tight radii is not traced.
+// kappa is the curvature of the curves orthogonal to d, t.(dd/dt), which the caller takes from a continuous
+// direction field (the host's per-vertex strain_curvature); |kappa| < 1 / (r L) keeps o beyond every kernel that
+// reaches p (S > 0). Even in d: d, kappa -> -d, -kappa gives xc -> -xc.
+//
 // The subharmonic (issue #16: period doubling, fold localisation; include/ruga/noise/folds.h). ruga_gabor3_sub and
 // ruga_gabor2_sub return, with the noise, a second field from the same impulses: the kernels of negative weight
 // at half the carrier, min(w, 0) env(x) cos(pi f d.x). A kernel of negative weight has a valley at its centre;
@@ -80,6 +102,8 @@ struct ruga_gabor_params {
     float m;         // expected impulses per cell
     float norm;      // 1 / standard deviation
     float L;         // envelope elongation across d (1: isotropic)
+    float kappa;     // the crests' curvature (0: straight crests; see "Curved crests"), |kappa| r L < 1
+    vector tc;       // the crest tangent kappa is measured along (unit, perpendicular to d; with kappa only)
     int seed;
 };
 
@@ -104,6 +128,8 @@ ruga_gabor_params ruga_gabor_setup_crest(float freq, float bandwidth, float impu
     float integral = 0.5 * pow(2.0 * g.a * g.a, -0.5 * dims) * (dims == 3 ? RUGA_GABOR_WINDOW_C3 : RUGA_GABOR_WINDOW_C2)
                    * pow(g.L, float(dims - 1));
     g.norm = 1.0 / sqrt(lambda * integral / 3.0);
+    g.kappa = 0.0;
+    g.tc = vector(0);
     g.seed = seed;
     return g;
 }
@@ -129,8 +155,8 @@ int ruga_gabor_impulse(int state, int s)
 
 // One impulse of the fold kernels (ruga_gabor3_folds / ruga_gabor2_folds): weight w = 2 u(hw) - 1, envelope
 // exp(k Q) (1 - Q/r^2)^2 at the elongated squared distance Q, carrier cos(2 pi f xd); accumulates the value and its
-// gradient (gq = grad Q / 2 = iL2 x + (1 - iL2) xd d), and with sub the half-frequency term of the negative-weight
-// kernels (msum, mgsum: the subharmonic, from the half angle).
+// gradient (gq = grad Q / 2 = iL2 x + (1 - iL2) xd d; d = grad xd, the carrier's direction), and with sub the
+// half-frequency term of the negative-weight kernels (msum, mgsum: the subharmonic, from the half angle).
 void ruga_gabor_accumulate(int hw, float Q, float xd, vector gq, vector d, float k, float rinv2, float w2pi, int sub,
                            output float value, output vector gsum, output float msum, output vector mgsum)
 {
@@ -158,6 +184,15 @@ void ruga_gabor_accumulate(int hw, float Q, float xd, vector gq, vector d, float
     gsum += (ede * c) * gq - (e * w2pi * sn) * d;
 }
 
+// The curved carrier ("Curved crests"): from x's components xd along d and xt along the crest tangent, the
+// coordinate xc = (1 - sqrt(S)) / kappa = (2 xd - kappa (xd^2 + xt^2)) / (1 + sqrt(S)), S = (1 - kappa xd)^2 +
+// (kappa xt)^2. Its gradient is d, the rings' at p (below).
+float ruga_gabor_curved(float kappa, float xd, float xt)
+{
+    float u1 = 1.0 - kappa * xd, w = kappa * xt;
+    return (2.0 * xd - kappa * (xd * xd + xt * xt)) / (1.0 + sqrt(u1 * u1 + w * w));
+}
+
 // The impulses of one 3D cell (the loop body of ruga_gabor3_sub, called once per cell of a row).
 void ruga_gabor_cell3(ruga_gabor_params g, point p, vector d, int sub, float cx, float cy, float cz, int hyz,
                       float cell_size, float R2, float r2, float iL2, float oL2, float k, float rinv2, float w2pi,
@@ -173,6 +208,8 @@ void ruga_gabor_cell3(ruga_gabor_params g, point p, vector d, int sub, float cx,
         if (x2 >= R2)
             continue;
         float xd = dot(d, x);
+        if (g.kappa != 0.0)  // the curved carrier's coordinate, across the rings ("Curved crests")
+            xd = ruga_gabor_curved(g.kappa, xd, dot(g.tc, x));
         float Q = xd * xd + (x2 - xd * xd) * iL2;  // elongated: Q = x2 when L = 1
         if (Q >= r2)
             continue;
@@ -258,6 +295,8 @@ void ruga_gabor_cell2(ruga_gabor_params g, point p, vector d2, int sub, float cx
         if (x2 >= R2)
             continue;
         float xd = d2[0] * xx + d2[1] * xy;
+        if (g.kappa != 0.0)
+            xd = ruga_gabor_curved(g.kappa, xd, g.tc[0] * xx + g.tc[1] * xy);
         float Q = xd * xd + (x2 - xd * xd) * iL2;
         if (Q >= r2)
             continue;

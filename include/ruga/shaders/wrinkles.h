@@ -27,6 +27,7 @@
 
 void ruga_wrinkles_shade(
     point Pref, point st, string pref_space, string uv_source, string strain_model, string strain_measure,
+    string strain_source, vector strain_diag, vector strain_offdiag, vector strain_curvature,
     float rho, float omega, string response_model, float film_thickness, float stiffness_ratio, int finite_strain,
     float region, float region_film_thickness, float region_stiffness_ratio, float region_bandwidth,
     float region_crest_length, float region2, float region2_film_thickness, float region2_stiffness_ratio,
@@ -40,6 +41,7 @@ void ruga_wrinkles_shade(
     output float wrinkle_amount, output float roughness, output float anisotropy, output vector aniso_direction,
     output normal specular_normal, output vector slope_covariance, output color tension, output float stretch,
     output float compression, output vector stretch_dir, output vector compression_dir, output float area_ratio,
+    output float strain_binding,
     output float rest_binding, output float uv_binding)
 {
     int model = ruga_enum("ruga_wrinkles", "strain_model", strain_model, "intrinsic", "paper", "", "", "");
@@ -54,8 +56,24 @@ void ruga_wrinkles_shade(
     uv_binding = bind.uv_source;
     point uvp = bind.uv;
 
-    // Section 1: deformation analysis (Eq. 1-5), in analysis space
-    ruga_deformation d = ruga_deformation_analysis(bind.p_def, bind.p_rest, uvp, model, measure);
+    // Section 1: deformation analysis (Eq. 1-5), in analysis space; the strain from the host's per-vertex
+    // tensor when it supplies one (binding.h, strain_source), else from the derivatives
+    int source = ruga_enum("ruga_wrinkles", "strain_source", strain_source, "auto", "derivatives", "vertex", "", "");
+    int vertex = source != RUGA_STRAIN_DERIVATIVES && bind.rest_source != RUGA_REST_NONE &&
+                 ruga_strain_bound(strain_diag, strain_offdiag);
+    ruga_deformation d;
+    if (vertex) {
+        d = ruga_deformation_analysis_green(bind.p_def, bind.p_rest, uvp, strain_diag, strain_offdiag, model, measure);
+        vertex = d.valid;  // a tensor with I + 2E not positive definite on the surface: the derivatives' strain
+    }
+    if (!vertex) {
+        d = ruga_deformation_analysis(bind.p_def, bind.p_rest, uvp, model, measure);
+        if (source == RUGA_STRAIN_VERTEX)
+            warning("ruga_wrinkles: strain_source is vertex but no usable per-vertex strain is bound (Strain "
+                    "Diagonal and Off-Diagonal from the strain_diag and strain_offdiag primvars, finite, with I + 2E "
+                    "positive definite); strain from the derivatives");
+    }
+    strain_binding = vertex;
     stretch = d.stretch;
     compression = d.compression;
     tension = color(stretch, compression, 0);
@@ -71,6 +89,22 @@ void ruga_wrinkles_shade(
     if (uv_space) {
         float l = ruga_hypot(dir[0], dir[1]);
         dir = l > 0.0 ? dir / l : vector(1, 0, 0);
+    }
+    // The crests' curvature (gabor.h, "Curved crests"), from the host's per-vertex curvature of the compression
+    // field, kappa d in object space (strain_curvature; sign-free as d is): interpolated across the faces it is
+    // continuous. From derivatives there is none (the direction is constant per triangle), and the derivatives of
+    // the interpolated strain would give one constant per triangle, whose steps show as seams of the long kernels
+    // (docs/folds.md). Curvature is 1/length: analysis space is object space times bind.scale.
+    float kappa = 0.0;
+    vector crest_dir = vector(0);
+    if (vertex && !uv_space) {
+        vector t = cross(d.n_rest, dir);
+        float tl = length(t);
+        kappa = dot(strain_curvature, dir) / bind.scale;
+        if (tl > 0.0 && isfinite(kappa))
+            crest_dir = t / tl;
+        else
+            kappa = 0.0;
     }
     float w0, w1, w2;
     ruga_region_weights(response == RUGA_RESPONSE_PHYSICAL, region, region2, w0, w1, w2);
@@ -109,8 +143,8 @@ void ruga_wrinkles_shade(
         float bw = ruga_region_value(k, bandwidth, region_bandwidth, region2_bandwidth);
         float crest = ruga_region_value(k, crest_length, region_crest_length, region2_crest_length);
         float hk = ruga_fold_field_localised(amp, f, f_grid, s, beta, bw, float(impulses), seed, crest,
-                                             uv_space ? 2 : 3, q, dir, Dx(q), Dy(q), filter_width, micro_movement,
-                                             frame_time * micro_speed, gq, gain, g);
+                                             uv_space ? 2 : 3, q, dir, kappa, crest_dir, Dx(q), Dy(q), filter_width,
+                                             micro_movement, frame_time * micro_speed, gq, gain, g);
         h += wk * hk;
         hk2[k] = hk;
         grad_q += wk * gq;

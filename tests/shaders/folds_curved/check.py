@@ -13,7 +13,6 @@ from __future__ import annotations
 import os
 
 import numpy as np
-from scipy.ndimage import map_coordinates
 
 from rugakit import folds_ref as R
 from rugakit import scenes as S
@@ -37,12 +36,7 @@ def _rest_xy(n):
 
 def _polar(h, rho0, rho1, phi1=0.3, nr=720, nphi=600):
     """The height resampled on rings: rows at polar angles in [-phi1, phi1] about o, columns at rest radii."""
-    n = h.shape[0]
-    rho, phi = np.linspace(rho0, rho1, nr), np.linspace(-phi1, phi1, nphi)
-    Rr, F = np.meshgrid(rho, phi)
-    x, y = Rr * np.sin(F), Rr * np.cos(F) - CENTRE
-    col, row = (x / SIDE + 0.5) * n - 0.5, (0.5 - y / SIDE) * n - 0.5
-    return map_coordinates(h, [row, col], order=1), rho, phi
+    return R.ring_resample(h, SIDE, (0.0, -CENTRE), rho0, rho1, phi1, nr, nphi)
 
 
 def _peak(p, dx):
@@ -55,15 +49,8 @@ def _peak(p, dx):
 
 
 def _half_lag(p, dx, axis):
-    """Lag (m) at which the autocorrelation of p along `axis` (overlap-normalised, averaged over the other axis)
-    first falls below 1/2."""
-    p = np.moveaxis(p, axis, 0)
-    n = p.shape[0]
-    pc = p - p.mean(axis=0, keepdims=True)
-    A = np.fft.fft(pc, 2 * n, axis=0)
-    c = np.fft.ifft(np.abs(A) ** 2, axis=0).real[:n].mean(axis=1) / np.arange(n, 0, -1)
-    c /= c[0]
-    return np.argmax(c < 0.5) * dx
+    """Lag (m) at which the autocorrelation of p along `axis` first falls below 1/2 (folds_ref)."""
+    return R.half_correlation_lag(p, dx, axis)
 
 
 def check_crests_are_the_rings(ctx):

@@ -11,14 +11,17 @@ ANGLE = 0.5
 
 
 def check_sign_invariance(ctx):
-    for n in ("g3", "g2", "g3c", "g2c"):
+    """d and -d give the same pattern (with the curvature negated too: d, kappa -> -d, -kappa)."""
+    for n in ("g3", "g2", "g3c", "g2c", "g3b", "g2b"):
         v, f = ctx.images[f"{n}.value"], ctx.images[f"{n}.flipped"]
         # equal up to the rounding of cos(-x) vs cos(x) in the renderer's math library
         assert np.abs(v - f).max() < 1e-5, f"{n}: d and -d give different patterns (max {np.abs(v - f).max():.3g})"
 
 
 def check_gradient(ctx):
-    for n, dims in (("g3", 3), ("g2", 2), ("g3c", 3), ("g2c", 2)):
+    # g3b, g2b: the curved carrier on a turning field, the finite differences re-evaluating the field (the rings'
+    # centre fixed): the gradient d holds there
+    for n, dims in (("g3", 3), ("g2", 2), ("g3c", 3), ("g2c", 2), ("g3b", 3), ("g2b", 2)):
         g = ctx.images[f"{n}.grad"].reshape(-1, 3)[:, :dims].astype(np.float64)
         fd = ctx.images[f"{n}.fd"].reshape(-1, 3)[:, :dims].astype(np.float64)
         scale = np.abs(fd).max()
@@ -28,8 +31,54 @@ def check_gradient(ctx):
         assert r > 0.999, f"{n}: gradient correlation {r:.5f}"
 
 
+def _half(p, dl):
+    """Lag at which the autocorrelation along axis 0 falls below 1/2 (rugakit.folds_ref)."""
+    from rugakit.folds_ref import half_correlation_lag
+
+    return half_correlation_lag(p, dl, 0)
+
+
+def _on_rings(v, arc=0.04):
+    """v resampled on rings about the test's RING_CENTRE (radii 0.05-0.08, each over the same arc length, rows along
+    the rings), and the arc step."""
+    from scipy.ndimage import map_coordinates
+
+    n = v.shape[0]
+    rho, u = np.linspace(0.05, 0.08, 60), np.linspace(-0.5 * arc, 0.5 * arc, 400)
+    Rr, U = np.meshgrid(rho, u)
+    F = U / Rr
+    x, y = 0.05 + Rr * np.sin(F), -0.03 + Rr * np.cos(F)
+    return map_coordinates(v, [(0.1 - y) / 0.1 * n - 0.5, x / 0.1 * n - 0.5], order=1), u[1] - u[0]
+
+
+def _on_lines(v, ang, length):
+    """v resampled on straight lines of `length` along angle `ang` about the image centre (rows along the lines), and
+    the step."""
+    from scipy.ndimage import map_coordinates
+
+    n = v.shape[0]
+    t, s = np.linspace(-0.5 * length, 0.5 * length, 400), np.linspace(-0.03, 0.03, 60)
+    xs = 0.05 + t[:, None] * np.cos(ang) - s[None, :] * np.sin(ang)
+    ys = 0.05 + t[:, None] * np.sin(ang) + s[None, :] * np.cos(ang)
+    return map_coordinates(v, [(0.1 - ys) / 0.1 * n - 0.5, xs / 0.1 * n - 0.5], order=1), t[1] - t[0]
+
+
+def check_curved_crests_are_the_rings(ctx):
+    """On the field turning about (0.05, -0.03), radii 10-16 wavelengths, the fold presets' kernel (bandwidth 0.3,
+    crest 1.25) stays correlated along the rings for at least 0.8 of its length along straight crests (g2f; both
+    over 40 mm: a window's own mean removed shortens the measure; measured 0.84), and for 1.2 times (measured 1.36)
+    that of the straight carrier on the same field (kappa dropped), whose crests drift off the rings by s^2 kappa / 2."""
+    curved = _half(*_on_rings(ctx.images["g2r.value"][..., 0].astype(np.float64))) * FREQ
+    straight_on_rings = _half(*_on_rings(ctx.images["g2rs.value"][..., 0].astype(np.float64))) * FREQ
+    flat = _half(*_on_lines(ctx.images["g2f.value"][..., 0].astype(np.float64), ANGLE + np.pi / 2, 0.04)) * FREQ
+    print(f"    along the crests the correlation halves at (wavelengths): curved carrier on the rings {curved:.2f}, "
+          f"straight carrier on the rings {straight_on_rings:.2f}, straight field {flat:.2f}")
+    assert curved >= 0.8 * flat, f"curved crests {curved:.2f} vs straight field {flat:.2f} wavelengths"
+    assert curved >= 1.2 * straight_on_rings, f"curved {curved:.2f} vs the straight carrier {straight_on_rings:.2f}"
+
+
 def check_unit_variance_zero_mean(ctx):
-    for n in ("g3", "g2", "g3c", "g2c"):
+    for n in ("g3", "g2", "g3c", "g2c", "g3b", "g2b"):
         v = ctx.images[f"{n}.value"].astype(np.float64)
         assert abs(v.mean()) < 0.1 and abs(v.std() - 1) < 0.15, f"{n}: mean {v.mean():.3f}, std {v.std():.3f}"
 

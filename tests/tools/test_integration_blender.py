@@ -517,6 +517,50 @@ print("RESULT " + json.dumps(out))
 '''
 ICT_REGIONS = os.path.join(REPO, "data", "ict_face", "ict_face_regions.usda")
 
+STRAIN_SCRIPT = FACE_PREAMBLE + r'''
+with silenced():
+    assert bpy.ops.wm.usd_import(filepath=asset) == {"FINISHED"}
+sc = bpy.context.scene
+ob = next(o for o in sc.objects if o.type == "MESH")
+for o in sc.objects:
+    o.select_set(o is ob)
+bpy.context.view_layer.objects.active = ob
+out = {"attributes": sorted(a.name for a in ob.data.attributes if not a.name.startswith("."))}
+for f in (1, 25):  # the primvars' time samples through the importer's Mesh Sequence Cache
+    sc.frame_set(f)
+    me = ob.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    a = me.attributes.get("strain_diag")
+    v = np.zeros(len(a.data) * 3); a.data.foreach_get("vector", v)
+    out[f"diag{f}"] = {"domain": a.domain, "values": v.tolist()}
+assert bpy.ops.ruga.preset_material(preset="skin_elbow") == {"FINISHED"}
+nt = ob.active_material.node_tree
+node = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeScript" and "strain_diag" in n.inputs)
+out["links"] = {name: [l.from_node.attribute_name, l.from_socket.identifier] for name in
+                ("strain_diag", "strain_offdiag", "strain_curvature") for l in node.inputs[name].links}
+print("RESULT " + json.dumps(out))
+'''
+
+
+def test_strain_layer_one_click(addon_zip, tmp_path):
+    """The per-vertex strain of tools/ruga strain through Blender's USD importer: the time-sampled primvars arrive as
+    point attributes that play back per frame (0 at rest, the frame's strain at the bend; read here with pxr), and
+    the one-click material links each into the ruga_wrinkles input of its name through an Attribute node's Vector."""
+    from rugakit.usdmesh import read_stage
+
+    layer = tmp_path / "elbow_strain.usda"
+    proc = subprocess.run([os.path.join(REPO, "tools", "ruga"), "strain", os.path.join(REPO, "scenes", "elbow.usda"),
+                           "-o", str(layer)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    r = _run_face_script(STRAIN_SCRIPT, addon_zip, tmp_path, str(layer))
+    assert {"strain_diag", "strain_offdiag", "strain_curvature"} <= set(r["attributes"]), r["attributes"]
+    for f in (1, 25):
+        ref = read_stage(str(layer), f).meshes[0].strain["strain_diag"]
+        got = np.array(r[f"diag{f}"]["values"]).reshape(-1, 3)
+        assert r[f"diag{f}"]["domain"] == "POINT" and got.shape == ref.shape, (f, got.shape, ref.shape)
+        assert np.abs(got - ref).max() < 1e-6, f"frame {f}: {np.abs(got - ref).max():.3g}"
+    assert np.abs(ref).max() > 0.1, "the bend's strain is missing at frame 25"
+    assert r["links"] == {n: [n, "Vector"] for n in ("strain_diag", "strain_offdiag", "strain_curvature")}, r["links"]
+
 
 def test_ict_face_regions_one_click(addon_zip, tmp_path):
     """The painted skin regions (ict_face_regions.usda, tools/ruga facemask) through Blender's USD importer:

@@ -15,7 +15,8 @@
 - ``fig5_face.png``: the real face (ICT-FaceKit, data/ict_face) neutral, surprised and smiling, without and
   with Ruga's physical folds (forehead skin; the eye corners and the cheeks painted as periorbital and cheek
   skin through the Region Masks of ict_face_regions.usda), and its tension map (issue #16);
-- ``folds_curved.png``: folds on a curved compression field (scenes/bend_rings.usda), and the seams a kernel that
+- ``folds_curved.png``: folds on a curved compression field (scenes/bend_rings.usda), with and without the per-vertex
+  strain (tools/ruga strain), and the seams a kernel that
   reaches too far along the crests makes there (docs/folds.md);
 - ``fig6_folds.png``: folds over the shortening (3-40 %), today's artist skin against the physical skin_elbow
   preset, as shaded relief and a height profile across the folds.
@@ -496,32 +497,40 @@ def fig6_folds(out: str, res: int) -> str:
 def folds_curved(out: str, res: int) -> str:
     """The curved compression field of tests/shaders/folds_curved (scenes/bend_rings.usda): the elbow's fine folds
     follow the rings; the cheek's broad folds with the fine folds' long kernel show the per-triangle steps of the
-    compression direction as seams, with the cheek's own isotropic kernel they do not (docs/folds.md)."""
+    compression direction as seams, with the cheek's own isotropic kernel they do not (docs/folds.md). Second row:
+    the same with the per-vertex strain of tools/ruga strain (strain_source; continuous strain, curved crests)."""
     from .harness import Session, ShaderInterface
     from .presets import load_presets
     from .sheet import contact_sheet, save_image
+    from .strain import mesh_strain
     from .usdmesh import read_stage
 
     wr = ShaderInterface.load("ruga_wrinkles")
     session = Session()
-    session.load_stage(read_stage(os.path.join(SCENES_DIR, "bend_rings.usda")))
+    stage = read_stage(os.path.join(SCENES_DIR, "bend_rings.usda"))
     elbow = load_presets()["skin_elbow"]["ruga_wrinkles"]
     cases = (("skin_elbow", {}, "skin_elbow: rings at 4 mm"),
              ("skin_cheek", {"bandwidth": elbow["bandwidth"], "crest_length": elbow["crest_length"]},
               "skin_cheek with the fine folds' kernel:\nseams along the triangles"),
              ("skin_cheek", {}, "skin_cheek, its own isotropic kernel"))
     tiles, labels = [], []
-    for preset, extra, label in cases:
-        params = _wrinkle_params(wr, preset)
-        params.update({k: wr.coerce(k, v) for k, v in extra.items()})
-        session.set_shader(wr, params)
-        h = session.bake("height", res, res)[..., 0].astype(np.float64)
-        grey = np.clip((h - h.mean()) / max(6.0 * h.std(), 1e-30) + 0.5, 0.0, 1.0)  # +-3 std, linear grey
-        tiles.append(np.repeat((grey * 255 + 0.5).astype(np.uint8)[..., None], 3, axis=2))
-        labels.append(label)
+    for vertex in (False, True):
+        if vertex:
+            for md in stage.meshes:
+                md.strain = mesh_strain(md)
+        session.load_stage(stage)
+        for preset, extra, label in cases:
+            params = _wrinkle_params(wr, preset)
+            params.update({k: wr.coerce(k, v) for k, v in extra.items()})
+            session.set_shader(wr, params)
+            h = session.bake("height", res, res)[..., 0].astype(np.float64)
+            grey = np.clip((h - h.mean()) / max(6.0 * h.std(), 1e-30) + 0.5, 0.0, 1.0)  # +-3 std, linear grey
+            tiles.append(np.repeat((grey * 255 + 0.5).astype(np.uint8)[..., None], 3, axis=2))
+            labels.append(label.split(":")[0] + ", per-vertex strain (ruga strain)" if vertex else label)
     path = os.path.join(out, "folds_curved.png")
     save_image(contact_sheet(tiles, labels, 3, "bend_rings: 30 % radial shortening about a point below the plane "
-                             "(rings 50-150 mm), baked height over the 0.1 m plane"), path)
+                             "(rings 50-150 mm), baked height over the 0.1 m plane; top: strain from derivatives, "
+                             "bottom: per-vertex strain"), path)
     return path
 
 

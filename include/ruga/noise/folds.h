@@ -115,9 +115,11 @@ float ruga_fold_field_localised(float amp, float f, float f_grid, float s, float
     g = ruga_gabor_setup_crest(f_grid, bandwidth, impulses, seed, dims, L);
     g.f = max(f, 1e-6);  // the carrier (= f_grid unless the wavelength follows the strain)
     // curved crests (gabor.h): kappa, the crests' curvature along crest_dir, bounded to radii beyond the kernel's
-    // reach (its cell size r L), where the circles' centre stays outside every kernel reaching q
-    float kmax = 0.99 / (g.r * g.L);
-    g.kappa = clamp(kappa, -kmax, kmax);
+    // reach R = r L (its cell size), where the circles' centre stays outside every kernel reaching q; 0 where the
+    // bend across the reach, kappa R^2 / 2, is under 1e-3 of a wavelength (a straight field's float residue:
+    // the curved carrier costs a few ns an impulse)
+    float reach = g.r * g.L;
+    g.kappa = fabs(kappa) * reach * reach * f_grid < 2e-3 ? 0.0 : clamp(kappa, -0.99 / reach, 0.99 / reach);
     g.tc = crest_dir;
     if (!(amp * gain > 0.0))  // early out: nothing compressed, or nothing the footprint can resolve
         return 0.0;

@@ -55,24 +55,24 @@
 // Curved crests (issue #16: folds following a curved compression field). Each kernel's carrier is straight: drawn
 // along the direction d at the shading point, its crests leave a crest line of curvature kappa by s^2 kappa / 2 at a
 // distance s along it, so on a turning field the crests stay coherent for fewer wavelengths than on a straight one
-// (docs/folds.md). With kappa and the crest tangent t at the shading point p, the carrier is measured on the
-// circles about the centre of curvature o = p - d / kappa instead of on the lines across d: with x = p - c,
-//     xc = 1/kappa - |d/kappa - x| = (2 xd - kappa (xd^2 + xt^2)) / (1 + sqrt(S)),   S = (1 - kappa xd)^2 + (kappa xt)^2,
-// xd = d.x, xt = t.x (the form without the division is exact at kappa = 0: xc = xd, the straight carrier bit for bit).
-// For a field turning about o (d = (p - o)/|p - o|, kappa = 1/|p - o|) xc = |p - o| - |c - o|: every kernel's
-// crests are the rings (the parabola xd - kappa xt^2 / 2, the same to second order in x, measured the same), and
-// the carrier's gradient in p with the rings' centre held is d, as for the straight carrier. The envelope follows
-// the rings too: Q = xc^2 + (|x|^2 - xc^2) / L^2, |x|^2 - xc^2 being about the squared distance along the ring
-// (|p - c|^2 = xc^2 + 2 |p - o| |c - o| (1 - cos angle)), so a kernel's elongation lies along its ring rather than
-// along the tangent at p; its gradient iL2 x + (1 - iL2) xc d, as before with xd -> xc (the direction's own
-// variation is left out, as it always was). Measured (tests/shaders/unit_gabor, the fold presets' kernel,
-// bandwidth 0.3 and crest 1.25, on rings of 10-16 wavelengths): the correlation along the rings halves at 1.36
-// wavelengths against 1.61 along straight crests and 1.00 with the straight carrier on the rings (the envelope
-// on the rings adds 1 % of that); on bend_rings' 15-22 wavelengths the folds keep 0.97 of the straight field's
+// (docs/folds.md). With kappa and the crest tangent t at the shading point p, the carrier is measured across the
+// circles about the centre of curvature o = p - d / kappa instead of across straight lines: with x = p - c, xd = d.x,
+// xt = t.x, the distance across the rings is 1/kappa - |d/kappa - x| = xd - kappa xt^2 / 2 + O(kappa^2 |x|^3), and
+// Ruga takes the parabola xc = xd - kappa xt^2 / 2 (the exact circle, with a square root and a division per impulse,
+// measured the same coherence and cost 70 % more; its residue at the fold kernels' reach on bend_rings' tightest
+// rings, kappa^3 s^4 / 8, is 0.03 of a wavelength). For a field turning about o (d = (p - o)/|p - o|, kappa =
+// 1/|p - o|) every kernel's crests are then the rings to that order, and the carrier's gradient in p with the rings'
+// centre held is d, as for the straight carrier. The envelope follows the rings too: Q = xc^2 + (|x|^2 - xc^2) / L^2,
+// |x|^2 - xc^2 being about the squared distance along the ring, so a kernel's elongation lies along its ring rather
+// than along the tangent at p; its gradient iL2 x + (1 - iL2) xc d, as before with xd -> xc (the direction's own
+// variation is left out, as it always was). kappa = 0 is the straight carrier bit for bit. Measured (tests/shaders/unit_gabor, the fold presets' kernel,
+// bandwidth 0.3 and crest 1.25, on rings of 10-16 wavelengths): the correlation along the rings halves at 1.38
+// wavelengths against 1.62 along straight crests and 1.02 with the straight carrier on the rings (the envelope
+// on the rings adds about 1 % of that); on bend_rings' 15-22 wavelengths the folds keep 0.97 of the straight field's
 // (tests/shaders/strain_vertex). What is left at tight radii is not traced.
 // kappa is the curvature of the curves orthogonal to d, t.(dd/dt), which the caller takes from a continuous
 // direction field (the host's per-vertex strain_curvature); |kappa| < 1 / (r L) keeps o beyond every kernel that
-// reaches p (S > 0). Even in d: d, kappa -> -d, -kappa gives xc -> -xc.
+// reaches p. Even in d: d, kappa -> -d, -kappa gives xc -> -xc.
 //
 // The subharmonic (issue #16: period doubling, fold localisation; include/ruga/noise/folds.h). ruga_gabor3_sub and
 // ruga_gabor2_sub return, with the noise, a second field from the same impulses: the kernels of negative weight
@@ -185,12 +185,10 @@ void ruga_gabor_accumulate(int hw, float Q, float xd, vector gq, vector d, float
 }
 
 // The curved carrier ("Curved crests"): from x's components xd along d and xt along the crest tangent, the
-// coordinate xc = (1 - sqrt(S)) / kappa = (2 xd - kappa (xd^2 + xt^2)) / (1 + sqrt(S)), S = (1 - kappa xd)^2 +
-// (kappa xt)^2. Its gradient is d, the rings' at p (below).
+// coordinate across the rings xc = xd - kappa xt^2 / 2. Its gradient is d, the rings' at p (below).
 float ruga_gabor_curved(float kappa, float xd, float xt)
 {
-    float u1 = 1.0 - kappa * xd, w = kappa * xt;
-    return (2.0 * xd - kappa * (xd * xd + xt * xt)) / (1.0 + sqrt(u1 * u1 + w * w));
+    return xd - 0.5 * kappa * xt * xt;
 }
 
 // The impulses of one 3D cell (the loop body of ruga_gabor3_sub, called once per cell of a row).

@@ -66,7 +66,7 @@ def _on_lines(v, ang, length):
 def check_curved_crests_are_the_rings(ctx):
     """On the field turning about (0.05, -0.03), radii 10-16 wavelengths, the fold presets' kernel (bandwidth 0.3,
     crest 1.25) stays correlated along the rings for at least 0.8 of its length along straight crests (g2f; both
-    over 40 mm: a window's own mean removed shortens the measure; measured 0.84), and for 1.2 times (measured 1.36)
+    over 40 mm: a window's own mean removed shortens the measure; measured 0.85), and for 1.2 times (measured 1.35)
     that of the straight carrier on the same field (kappa dropped), whose crests drift off the rings by s^2 kappa / 2."""
     curved = _half(*_on_rings(ctx.images["g2r.value"][..., 0].astype(np.float64))) * FREQ
     straight_on_rings = _half(*_on_rings(ctx.images["g2rs.value"][..., 0].astype(np.float64))) * FREQ

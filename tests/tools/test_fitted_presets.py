@@ -95,8 +95,9 @@ def _folds(record: dict) -> dict[str, dict]:
 
 NOT_YET = ("issue #15's leave-one-out proof holds on four of the five regions for the shipped fit's procedure (candidates "
            "recorded as the scans were, ruga fit --capture jpeg:90; skin-like bounds; four CMA-ES searches per fit and fold, "
-           "the ten best re-scored on pattern seeds 2 and 3; shipped with the record's budget): the fold that never saw the "
-           "forehead loses to Voronoi F1 there on seeds 5-7 (0.496 vs 0.428) and 23-25 (0.526) and wins on 20-22 (0.397); "
+           "the ten best re-scored on pattern seeds 2 and 3; shipped with the record's budget, one distortion octave): the fold "
+           "that never saw the forehead loses to Voronoi F1 there on seeds 5-7 (0.505 vs 0.428) and 23-25 (0.582) and wins "
+           "on 20-22 (0.427); "
            "the four others win on all three. "
            "The forehead's fine horizontal lines are what the four other regions do not show; docs/evaluation.md, "
            "'Blind to the recording', has the tables; strict, so it fails once it passes")
@@ -159,7 +160,7 @@ def test_shipped_skin_preset_beats_every_baseline(scoring):
 
 def test_shipped_skin_preset_is_the_committed_fit():
     """presets.json's skin microstructure is the fit's parameters, with the literature octave and the cost budget
-    (the distortion's first two octaves at their fitted displacements)."""
+    (the distortion's first octaves at their fitted displacements)."""
     record = _record()
     shipped = load_presets()["skin"]["ruga_microstructure"]
     octave = record["literature_octave"]
@@ -168,10 +169,11 @@ def test_shipped_skin_preset_is_the_committed_fit():
     expected = fit.drop_distortion_octaves({**record["fitted"], **octave}, record["budget"]["distortion_octaves"])
     for k, v in expected.items():
         assert shipped[k] == v, (k, shipped[k], v)
-    # the drop keeps the kept octaves' displacements: 1 + g of 1 + g + g^2 of the fitted amplitude (g = 0.5)
-    g = record["fitted"]["distortion_gain"]
-    assert shipped["distortion_octaves"] == 2 and record["fitted"]["distortion_octaves"] == 3
-    assert shipped["distortion"] == pytest.approx(record["fitted"]["distortion"] * (1 + g) / (1 + g + g * g), rel=1e-5)
+    # the drop keeps the kept octaves' displacements: sum_{k<n} g^k of 1 + g + g^2 of the fitted amplitude (g = 0.5)
+    g, n = record["fitted"]["distortion_gain"], record["budget"]["distortion_octaves"]
+    assert shipped["distortion_octaves"] == n == 1 and record["fitted"]["distortion_octaves"] == 3
+    kept = sum(g ** k for k in range(n))
+    assert shipped["distortion"] == pytest.approx(record["fitted"]["distortion"] * kept / (1 + g + g * g), rel=1e-5)
     # the added octave's cells: the literature's 100-250 um corneocyte clusters (plateaus 0.5 / density apart,
     # docs/evaluation.md), below the scan's 2-texel scale of 0.24 mm
     plateau = 0.5 / (shipped["cell_density"] * shipped["cell_lacunarity"])

@@ -494,7 +494,8 @@ def test_ict_face_usd_import_render_matches_reference(addon_zip, tmp_path):
     assert d.mean() < 0.005 and (d > 0.05).mean() < 0.01, f"mean {d.mean():.4f}, share > 0.05: {(d > 0.05).mean():.3%}"
 
 
-REGIONS_SCRIPT = FACE_PREAMBLE + r'''
+#: The asset through File > Import > USD, its mesh selected and active, its attribute names in `out`.
+IMPORT_ACTIVE = r'''
 with silenced():
     assert bpy.ops.wm.usd_import(filepath=asset) == {"FINISHED"}
 sc = bpy.context.scene
@@ -503,6 +504,9 @@ for o in sc.objects:
     o.select_set(o is ob)
 bpy.context.view_layer.objects.active = ob
 out = {"attributes": sorted(a.name for a in ob.data.attributes if not a.name.startswith("."))}
+'''
+
+REGIONS_SCRIPT = FACE_PREAMBLE + IMPORT_ACTIVE + r'''
 for name in ("region", "region2"):
     a = ob.data.attributes.get(name)
     if a is not None:
@@ -517,15 +521,7 @@ print("RESULT " + json.dumps(out))
 '''
 ICT_REGIONS = os.path.join(REPO, "data", "ict_face", "ict_face_regions.usda")
 
-STRAIN_SCRIPT = FACE_PREAMBLE + r'''
-with silenced():
-    assert bpy.ops.wm.usd_import(filepath=asset) == {"FINISHED"}
-sc = bpy.context.scene
-ob = next(o for o in sc.objects if o.type == "MESH")
-for o in sc.objects:
-    o.select_set(o is ob)
-bpy.context.view_layer.objects.active = ob
-out = {"attributes": sorted(a.name for a in ob.data.attributes if not a.name.startswith("."))}
+STRAIN_SCRIPT = FACE_PREAMBLE + IMPORT_ACTIVE + r'''
 for f in (1, 25):  # the primvars' time samples through the importer's Mesh Sequence Cache
     sc.frame_set(f)
     me = ob.evaluated_get(bpy.context.evaluated_depsgraph_get()).data

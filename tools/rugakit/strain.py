@@ -23,6 +23,10 @@ Maya's per-point tension attributes average the same way); on a uniformly deform
 gets the exact E. The written layer sublayers the scene (a relative path) and adds ``over`` specs with one
 time sample per time sample of each mesh's points (a static mesh: the default value), so it composes with
 the scene's own materials and masks; it is written to a temporary file and renamed.
+
+The rest pose is read as the harness reads it (rugakit.usdmesh: the first rest primvar, else the points at the start
+time) and taken to be in object space, as USD primvars are (``pref_space`` object): a rest pose authored in world
+space would give the strain of the transform too.
 """
 
 from __future__ import annotations

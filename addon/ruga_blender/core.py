@@ -223,7 +223,8 @@ def build_network(nt: bpy.types.NodeTree, uv_map: str, shaders: list[str] | None
                   location: tuple[float, float] = (-900.0, 300.0), primvars: list[str] | tuple[str, ...] = ()) -> dict:
     """Add the Ruga Script nodes to ``nt``: each bound to the rest pose (one Attribute node reading
     ``rest_attribute``) and the UV map (one UV Map node), the ``primvars`` the mesh stores (wiring.primvar_attributes:
-    the painted regions ``region``, ``region2``, the per-vertex strain ``strain_diag``, ``strain_offdiag``) into the
+    the painted regions ``region``, ``region2``, the per-vertex strain ``strain_diag``, ``strain_offdiag``,
+    ``strain_curvature``) into the
     inputs of their names (wiring.bind_primvars), later
     shaders fed by earlier ones (wiring.link_layers). Returns ``{shader name: node}`` (plus ``"_attribute"``,
     ``"_uv"``)."""

@@ -17,7 +17,8 @@ import pytest
 
 from rugakit import scenes as S
 from rugakit.errors import RugaError
-from rugakit.strain import compression_directions, mesh_strain, triangle_green, vertex_curvature, vertex_green
+from rugakit.strain import (compression_directions, green_tensor, mesh_strain, triangle_green, vertex_curvature,
+                            vertex_green)
 from rugakit.usdmesh import STRAIN_CURVATURE, STRAIN_PRIMVARS, read_stage
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -48,14 +49,6 @@ def _membrane(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
     return 0.5 * Q @ (Q.T @ A.T @ A @ Q - np.eye(2)) @ Q.T
 
 
-def _full(diag: np.ndarray, off: np.ndarray) -> np.ndarray:
-    E = np.zeros((len(diag), 3, 3))
-    E[:, [0, 1, 2], [0, 1, 2]] = diag
-    for k, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
-        E[:, i, j] = E[:, j, i] = off[:, k]
-    return E
-
-
 @pytest.mark.parametrize("A", [
     np.diag([0.7, 1.0, 1.0]),                                   # uniaxial compression (in the plane's x part)
     np.array([[1.2, 0.3, 0.0], [-0.1, 0.8, 0.2], [0.1, 0.0, 1.1]]),  # a general affine map, out of plane too
@@ -65,10 +58,10 @@ def test_uniform_map_gives_the_membrane_strain_at_every_vertex(A):
     pts, tris, Q = _tilted_mesh()
     diag, off = vertex_green(pts, pts @ A.T + np.array([1.0, 2.0, 3.0]), tris)
     ref = _membrane(A, Q)
-    err = np.abs(_full(diag, off) - ref).max()
+    err = np.abs(green_tensor(diag, off) - ref).max()
     assert err < 1e-10, f"max |E - E_ref| {err:.2e}"
     n = np.cross(Q[:, 0], Q[:, 1])
-    assert np.abs(_full(diag, off) @ n).max() < 1e-10, "E has a component on the rest normal"
+    assert np.abs(green_tensor(diag, off) @ n).max() < 1e-10, "E has a component on the rest normal"
 
 
 def test_triangle_strain_is_exact_for_each_triangle_of_a_bend():
@@ -94,7 +87,7 @@ def test_vertex_strain_is_the_area_weighted_mean():
     E, area = triangle_green(rest[tris], deformed[tris])
     assert np.allclose(area, [0.5, 1.0])
     diag, off = vertex_green(rest, deformed, tris)
-    Ev = _full(diag, off)
+    Ev = green_tensor(diag, off)
     assert np.allclose(Ev[0], E[0]) and np.allclose(Ev[3], E[1])
     for v in (1, 2):
         assert np.allclose(Ev[v], (0.5 * E[0] + 1.0 * E[1]) / 1.5)

@@ -297,3 +297,33 @@ def half_correlation_lag(p: np.ndarray, dx: float, axis: int = 0) -> float:
     c = np.fft.ifft(np.abs(A) ** 2, axis=0).real[:n].mean(axis=1) / np.arange(n, 0, -1)
     c /= c[0]
     return float(np.argmax(c < 0.5) * dx)
+
+
+def spectral_peak_wavelength(p: np.ndarray, dx: float) -> float:
+    """Wavelength of the power-spectrum peak along the rows of p (each row's mean removed, Hann window, 8x zero
+    padding, the rows' spectra averaged; the zero frequency skipped)."""
+    n = p.shape[1]
+    pc = p - p.mean(axis=1, keepdims=True)
+    F = np.abs(np.fft.rfft(pc * np.hanning(n)[None, :], n=8 * n, axis=1)) ** 2
+    k = np.fft.rfftfreq(8 * n, d=dx)
+    return float(1.0 / k[np.argmax(F.mean(axis=0)[1:]) + 1])
+
+
+def ring_crest_angles(g: np.ndarray, side: float, centre: tuple[float, float], tiles: int = 8) -> list[float]:
+    """Per tile of a tiles x tiles grid over a square bake of a plane `side` across (centred on the origin, row 0 at
+    the top), the angle (degrees) between the crests and the rings about `centre`: of the structure tensor of the
+    height's gradient g (n, n, 2) in the radial / tangential frame. Tiles without gradient are left out."""
+    n = g.shape[0]
+    c = (np.arange(n) + 0.5) / n
+    x, y = np.meshgrid((c - 0.5) * side - centre[0], (0.5 - c) * side - centre[1])
+    r = np.hypot(x, y)
+    ux, uy = x / r, y / r
+    a, b = g[..., 0] * ux + g[..., 1] * uy, -g[..., 0] * uy + g[..., 1] * ux
+    angles = []
+    for i in range(tiles):
+        for j in range(tiles):
+            sl = (slice(i * n // tiles, (i + 1) * n // tiles), slice(j * n // tiles, (j + 1) * n // tiles))
+            A, B = a[sl], b[sl]
+            if (A * A + B * B).sum() > 0:
+                angles.append(abs(0.5 * float(np.degrees(np.arctan2(2 * (A * B).sum(), (A * A - B * B).sum())))))
+    return angles

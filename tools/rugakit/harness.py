@@ -707,8 +707,8 @@ def _vectors_of(attribute: Any) -> np.ndarray:
 
 
 def _set_strain(me: Any, md: Any) -> None:
-    """The mesh's per-vertex strain primvars (usdmesh.STRAIN_PRIMVARS, when authored) as point attributes of the
-    same names, created or updated, which ruga_wrinkles looks up (strain_source)."""
+    """The mesh's per-vertex strain primvars (MeshData.strain, when authored) as point attributes of the same names,
+    created or updated; script_node binds them to the ruga_wrinkles inputs of those names."""
     for name, values in md.strain.items():
         attr = me.attributes.get(name) or me.attributes.new(name, "FLOAT_VECTOR", "POINT")
         _set_vectors(attr, values)

@@ -53,6 +53,11 @@ def _unit_normals(e1: np.ndarray, e2: np.ndarray) -> tuple[np.ndarray, np.ndarra
         return n / np.where(a > 0, a, 1.0)[:, None], a
 
 
+def _usable(area2: np.ndarray) -> np.ndarray:
+    """Triangles (twice their rest areas given) with a defined strain: above MIN_AREA_FRACTION of the mean."""
+    return area2 > MIN_AREA_FRACTION * max(float(np.mean(area2)) if area2.size else 0.0, 1e-300)
+
+
 def triangle_green(rest_tri: np.ndarray, def_tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Green-Lagrange strain of each triangle, (T,3,3), from (T,3,3) corner positions (rest, deformed), and the
     rest areas (T,). Degenerate rest triangles get E = 0 and area 0; a collapsed deformed triangle keeps the rest
@@ -64,8 +69,7 @@ def triangle_green(rest_tri: np.ndarray, def_tri: np.ndarray) -> tuple[np.ndarra
     n, area2 = _unit_normals(e1, e2)
     m, darea2 = _unit_normals(f1, f2)
     m = np.where((darea2 > 0)[:, None], m, n)
-    ok = area2 > MIN_AREA_FRACTION * max(float(np.mean(area2)) if area2.size else 0.0, 1e-300)
-    ok &= np.isfinite(area2) & np.all(np.isfinite(d), axis=(1, 2))
+    ok = _usable(area2) & np.isfinite(area2) & np.all(np.isfinite(d), axis=(1, 2))
     R = np.stack([e1, e2, n], axis=2)  # columns
     D = np.stack([f1, f2, m], axis=2)
     R = np.where(ok[:, None, None], R, np.eye(3))
@@ -95,6 +99,15 @@ def vertex_green(rest: np.ndarray, points: np.ndarray, triangles: np.ndarray) ->
     return diag, off
 
 
+def green_tensor(diag: np.ndarray, off: np.ndarray) -> np.ndarray:
+    """(N,3,3) symmetric tensors from their (N,3) diagonals (xx, yy, zz) and off-diagonals (xy, xz, yz)."""
+    E = np.zeros((len(diag), 3, 3))
+    E[:, [0, 1, 2], [0, 1, 2]] = diag
+    for k, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
+        E[:, i, j] = E[:, j, i] = off[:, k]
+    return E
+
+
 def _tangent_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Orthonormal tangents (u1, u2) perpendicular to unit normals n (N,3)."""
     ref = np.where((np.abs(n[:, 0]) < 0.9)[:, None], np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
@@ -119,10 +132,7 @@ def compression_directions(rest: np.ndarray, triangles: np.ndarray, diag: np.nda
     ok = ln > 0
     nv = np.where(ok[:, None], nv / np.where(ok, ln, 1.0)[:, None], np.array([0.0, 0.0, 1.0]))
     u1, u2 = _tangent_basis(nv)
-    E = np.zeros((len(rest), 3, 3))
-    E[:, [0, 1, 2], [0, 1, 2]] = diag
-    for k, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
-        E[:, i, j] = E[:, j, i] = off[:, k]
+    E = green_tensor(diag, off)
     U = np.stack([u1, u2], axis=2)  # (N,3,2)
     M = np.swapaxes(U, 1, 2) @ E @ U  # the tensor in the tangent plane
     _, vec = np.linalg.eigh(M)  # ascending: column 0 is the compression (smaller stretch) direction
@@ -146,8 +156,7 @@ def vertex_curvature(rest: np.ndarray, triangles: np.ndarray, dirs: np.ndarray) 
     lc = np.linalg.norm(dc, axis=1)
     t = np.cross(n, dc)
     lt = np.linalg.norm(t, axis=1)
-    ok = area2 > MIN_AREA_FRACTION * max(float(np.mean(area2)) if area2.size else 0.0, 1e-300)
-    ok &= (lt > 1e-6) & (lc > 1e-6)
+    ok = _usable(area2) & (lt > 1e-6) & (lc > 1e-6)
     t = t / np.where(ok, lt, 1.0)[:, None]
     g11, g12, g22 = (np.einsum("ti,ti->t", a, b) for a, b in ((e1, e1), (e1, e2), (e2, e2)))
     det = np.where(ok, g11 * g22 - g12 * g12, 1.0)

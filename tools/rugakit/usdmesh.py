@@ -39,14 +39,14 @@ from typing import Any
 import numpy as np
 
 from .errors import RugaError
+# the per-vertex Green-Lagrange strain's vector primvars (rugakit.strain; both or neither) and, optional with them,
+# the curvature of its compression field (kappa d): the ruga_wrinkles inputs of those names
+from .wiring import STRAIN_CURVATURE
+from .wiring import STRAIN_TENSOR as STRAIN_PRIMVARS
 
 REST_PRIMVARS = ("Pref", "__Pref", "pref", "rest_position")  # looked up in this order
 #: Float primvars read as painted masks, named as the ruga_wrinkles parameters they feed (issue #16).
 MASK_PRIMVARS = ("region", "region2")
-#: Vector primvars of the per-vertex Green-Lagrange strain (rugakit.strain; both or neither) and, optional with them,
-#: the curvature of its compression field (kappa d).
-STRAIN_PRIMVARS = ("strain_diag", "strain_offdiag")
-STRAIN_CURVATURE = "strain_curvature"
 _FLOAT2_TYPES = ("GfVec2f", "GfVec2d", "GfVec2h")  # float2/texCoord2f and their double/half forms
 _FLOAT3_TYPES = ("GfVec3f", "GfVec3d", "GfVec3h")
 

@@ -33,7 +33,9 @@ BLENDER_REST = "rest_position"
 MASK_NAMES = ("region", "region2")
 #: Mesh attributes of the per-vertex Green-Lagrange strain (rugakit.strain) that feed the ruga_wrinkles inputs of
 #: the same name (strain_source: continuous strain across triangles).
-STRAIN_NAMES = ("strain_diag", "strain_offdiag", "strain_curvature")
+STRAIN_TENSOR = ("strain_diag", "strain_offdiag")  # the tensor's two (both or neither)
+STRAIN_CURVATURE = "strain_curvature"  # optional with them
+STRAIN_NAMES = STRAIN_TENSOR + (STRAIN_CURVATURE,)
 #: Every attribute bound to the input of its name (Fac into a float input, Vector into a vector one).
 PRIMVAR_INPUTS = MASK_NAMES + STRAIN_NAMES
 #: Cycles' Principled BSDF: alpha_v / alpha_u = 1 - ANISO_SCALE * Anisotropic (docs/b2r.md).
@@ -81,7 +83,7 @@ def primvar_attributes(ob: Any) -> list[str]:
     two tensor attributes are there)."""
     attrs = getattr(getattr(ob, "data", None), "attributes", None)
     found = [name for name in PRIMVAR_INPUTS if attrs is not None and attrs.get(name) is not None]
-    return found if all(n in found for n in STRAIN_NAMES[:2]) else [n for n in found if n not in STRAIN_NAMES]
+    return found if all(n in found for n in STRAIN_TENSOR) else [n for n in found if n not in STRAIN_NAMES]
 
 
 def bind_primvars(nt: Any, node: Any, names: list[str] | tuple[str, ...]) -> list[str]:

@@ -189,13 +189,13 @@ ruga_deformation ruga_strain_from_green(vector a, vector b, vector e_diag, vecto
 }
 
 // The full analysis in the shading context: Jacobians of the UV map at the rest pose (Pref) and the deformed
-// pose (P) from screen-space derivatives, then the strain. Degenerate input yields valid = 0 with zero strain.
+// pose (P) from screen-space derivatives (metric.h), then the strain. Degenerate input yields valid = 0 with zero
+// strain.
 ruga_deformation ruga_deformation_analysis(point Pdef, point Prest, point st, int model, int measure)
 {
-    vector dst_dx = Dx(st), dst_dy = Dy(st);
     vector a, b, c, d;
-    ruga_jacobian(Dx(Prest), Dy(Prest), dst_dx, dst_dy, a, b);
-    ruga_jacobian(Dx(Pdef), Dy(Pdef), dst_dx, dst_dy, c, d);
+    ruga_jacobian(Prest, st, a, b);
+    ruga_jacobian(Pdef, st, c, d);
     return ruga_strain_from_jacobians(a, b, c, d, model, measure);
 }
 
@@ -205,10 +205,9 @@ ruga_deformation ruga_deformation_analysis(point Pdef, point Prest, point st, in
 ruga_deformation ruga_deformation_analysis_green(point Pdef, point Prest, point st, vector e_diag, vector e_off,
                                                  int model, int measure)
 {
-    vector dst_dx = Dx(st), dst_dy = Dy(st);
     vector a, b, c, d;
-    ruga_jacobian(Dx(Prest), Dy(Prest), dst_dx, dst_dy, a, b);
-    ruga_jacobian(Dx(Pdef), Dy(Pdef), dst_dx, dst_dy, c, d);
+    ruga_jacobian(Prest, st, a, b);
+    ruga_jacobian(Pdef, st, c, d);
     return ruga_strain_from_green(a, b, e_diag, e_off, c, d, model, measure);
 }
 

@@ -39,15 +39,6 @@ def _polar(h, rho0, rho1, phi1=0.3, nr=720, nphi=600):
     return R.ring_resample(h, SIDE, (0.0, -CENTRE), rho0, rho1, phi1, nr, nphi)
 
 
-def _peak(p, dx):
-    """Wavelength of the power-spectrum peak along the rows of p (Hann window, 8x zero padding)."""
-    n = p.shape[1]
-    pc = p - p.mean(axis=1, keepdims=True)
-    F = np.abs(np.fft.rfft(pc * np.hanning(n)[None, :], n=8 * n, axis=1)) ** 2
-    k = np.fft.rfftfreq(8 * n, d=dx)
-    return 1.0 / k[np.argmax(F.mean(axis=0)[1:]) + 1]
-
-
 def _half_lag(p, dx, axis):
     """Lag (m) at which the autocorrelation of p along `axis` first falls below 1/2 (folds_ref)."""
     return R.half_correlation_lag(p, dx, axis)
@@ -61,20 +52,12 @@ def check_crests_are_the_rings(ctx):
     x, y = _rest_xy(n)
     r = np.hypot(x, y + CENTRE)
     ux, uy = x / r, (y + CENTRE) / r
-    a, b = g[..., 0] * ux + g[..., 1] * uy, -g[..., 0] * uy + g[..., 1] * ux
     d = ctx.images["bend.compression_dir"][..., :2].astype(np.float64)
     dev = np.degrees(np.arccos(np.clip(np.abs(d[..., 0] * ux + d[..., 1] * uy), 0, 1)))
     print(f"    the shader's compression direction vs the radius: max {dev.max():.2f} deg")
     # constant over each triangle: off the pixel's radius by at most the angle a 2.1 mm face spans at 50 mm
     assert dev.max() < np.degrees(np.sqrt(2) * SIDE / S.BEND_N / 0.05), "the scene's compression is not radial"
-    t, angles = 8, []
-    for i in range(t):
-        for j in range(t):
-            sl = (slice(i * n // t, (i + 1) * n // t), slice(j * n // t, (j + 1) * n // t))
-            A, B = a[sl], b[sl]
-            if (A * A + B * B).sum() == 0:
-                continue
-            angles.append(abs(0.5 * np.degrees(np.arctan2(2 * (A * B).sum(), (A * A - B * B).sum()))))
+    angles = R.ring_crest_angles(g, SIDE, (0.0, -CENTRE))
     print(f"    {len(angles)} tiles: crest angle to the rings max {max(angles):.2f} deg, median {np.median(angles):.2f}")
     assert len(angles) > 48 and max(angles) < 5.0, f"crests off the rings by up to {max(angles):.1f} deg"
 
@@ -82,7 +65,7 @@ def check_crests_are_the_rings(ctx):
 def check_wavelength_across_the_rings(ctx):
     """The power-spectrum peak along the radii (rest radii 55-145 mm) is the material's wavelength."""
     p, rho, _ = _polar(_h(ctx, "bend"), 0.055, 0.145)
-    lam = _peak(p, rho[1] - rho[0])
+    lam = R.spectral_peak_wavelength(p, rho[1] - rho[0])
     print(f"    across the rings: {lam * 1e3:.3f} mm, formula 2 pi h (r/3)^(1/3) = {LAM * 1e3:.3f} mm")
     assert abs(lam / LAM - 1) < 0.05, f"wavelength {lam * 1e3:.3f} mm vs {LAM * 1e3:.3f} mm"
 

@@ -130,13 +130,10 @@ def check_no_seams_on_a_curved_field(ctx):
     assert seams["derivatives"] > 0.03, "the derivatives' seams are gone: the comparison cannot fail"
     assert seams["vertex"] < 0.01, f"seams with the per-vertex strain: {seams['vertex']:.4f} of the rms"
     assert np.unique(ctx.images["bend.vertex.strain_binding"][..., 0]).tolist() in ([1.0], [0.0, 1.0])
-    # wavelength across the rings: the power-spectrum peak along the radii (Hann window, 8x zero padding)
+    # wavelength across the rings: the power-spectrum peak along the radii
     h = ctx.images["bend.vertex.height"][..., 0].astype(np.float64)
     prof, rho, _ = R.ring_resample(h, S.BEND_SIDE, (0.0, -S.BEND_CENTRE), 0.055, 0.145, nr=1440, nphi=400)
-    pc = prof - prof.mean(axis=1, keepdims=True)
-    spec = (np.abs(np.fft.rfft(pc * np.hanning(pc.shape[1])[None, :], n=8 * pc.shape[1], axis=1)) ** 2).mean(0)
-    k = np.fft.rfftfreq(8 * pc.shape[1], d=rho[1] - rho[0])
-    got = 1.0 / k[np.argmax(spec[1:]) + 1]
+    got = R.spectral_peak_wavelength(prof, rho[1] - rho[0])
     print(f"    wavelength across the rings {got * 1e3:.2f} mm, formula {lam * 1e3:.2f} mm")
     assert abs(got / lam - 1) < 0.05
 
@@ -156,7 +153,10 @@ def check_crests_coherent_along_curved_rings(ctx):
         _strain_layer(ctx, "bend_rings", scene)
     for tag, path in paths.items():
         ctx.bake(f"elbow.{tag}", path, ["height", "height_gradient"], [512, 512], args=["--preset", "skin_elbow"])
-    _crests_are_the_rings(ctx.images["elbow.vertex.height_gradient"][..., :2].astype(np.float64))
+    angles = R.ring_crest_angles(ctx.images["elbow.vertex.height_gradient"][..., :2].astype(np.float64),
+                                 S.BEND_SIDE, (0.0, -S.BEND_CENTRE))
+    print(f"    crests vs rings: max {max(angles):.2f} deg over {len(angles)} tiles")
+    assert len(angles) > 48 and max(angles) < 5.0, f"crests off the rings by up to {max(angles):.1f} deg"
     ctx.bake("elbow.flat", _scene(ctx, "plane_uniaxial_compress"), ["height"], [512, 512], args=["--preset", "skin_elbow"])
     flat = ctx.images["elbow.flat.height"][..., 0].astype(np.float64)
     dx = S.BEND_SIDE / flat.shape[0]
@@ -181,23 +181,3 @@ def check_crests_coherent_along_curved_rings(ctx):
     tight = rows[(0.06, 0.09)]
     assert tight["derivatives"] < 0.9 * tight["flat"], \
         "the straight crests keep up on the tightest band: the check cannot fail"
-
-
-def _crests_are_the_rings(g):
-    """The height's gradient g (n, n, 2) points along the radius in every folded 12.5 mm tile: the structure
-    tensor's angle to the radial direction within 5 deg."""
-    n = g.shape[0]
-    c = (np.arange(n) + 0.5) / n
-    x, y = np.meshgrid((c - 0.5) * S.BEND_SIDE, (0.5 - c) * S.BEND_SIDE)
-    r = np.hypot(x, y + S.BEND_CENTRE)
-    ux, uy = x / r, (y + S.BEND_CENTRE) / r
-    a, b = g[..., 0] * ux + g[..., 1] * uy, -g[..., 0] * uy + g[..., 1] * ux
-    angles = []
-    for i in range(8):
-        for j in range(8):
-            sl = (slice(i * n // 8, (i + 1) * n // 8), slice(j * n // 8, (j + 1) * n // 8))
-            A, B = a[sl], b[sl]
-            if (A * A + B * B).sum() > 0:
-                angles.append(abs(0.5 * np.degrees(np.arctan2(2 * (A * B).sum(), (A * A - B * B).sum()))))
-    print(f"    crests vs rings: max {max(angles):.2f} deg over {len(angles)} tiles")
-    assert len(angles) > 48 and max(angles) < 5.0

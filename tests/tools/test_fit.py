@@ -41,7 +41,7 @@ def fitted(tmp_path_factory):
     assert proc.returncode == 0, proc.stderr
     args = [SKIN, SCALP, "--shader", str(shader), "--preset", START, "--texture", "skin", "--start", str(start), "--res", str(RES),
             "--generations", str(GENERATIONS), "--popsize", str(POPSIZE), "--workers", "2", "--leave-one-out",
-            "--log", str(d / "fit.jsonl"), "--json", str(d / "summary.json")]
+            "--place-held-out", "--log", str(d / "fit.jsonl"), "--json", str(d / "summary.json")]
     t0 = time.perf_counter()
     proc = tool("fit", *args, "-o", str(d / "fitted.json"))
     seconds = time.perf_counter() - t0
@@ -104,14 +104,25 @@ def test_leave_one_out_folds(fitted):
     logged = [json.loads(ln) for ln in (fitted["dir"] / "fit.jsonl").read_text().splitlines()]
     for f in folds:
         assert f["train"] == [n for n in summary["exemplars"] if n != f["held_out"]]
-        assert f["evaluated"] + f["reused"] == 1 + GENERATIONS * POPSIZE  # the start and the generations
+        # the start, the generations and the placement's six turns (turn 0, the best itself, from the log)
+        assert f["evaluated"] + f["reused"] == 1 + GENERATIONS * POPSIZE + len(fit.PLACEMENT_TURNS)
         hits = [e for e in logged if e["params"] == f["params"]]
         assert hits, "the fold's best is not in the log"
         values = hits[0]["values"]
         assert fit.exemplar_losses(values, scales)[f["held_out"]] == pytest.approx(f["held_out_loss"])
         # the fold's objective is the training exemplar's loss alone (mean = worst of one)
         assert fit.exemplar_losses(values, scales)[f["train"][0]] == pytest.approx(f["train_loss"])
-    assert "leave one out" in fitted["stdout"]
+        # --place-held-out: each turn of the best's direction scored on the held-out exemplar, found in the log
+        pl = f["placement"]
+        for t, loss in pl["losses"].items():
+            turned = fit.turn_direction(f["params"], float(t))
+            got = [e for e in logged if e["params"] == turned]
+            assert got, t
+            assert fit.exemplar_losses(got[0]["values"], scales)[f["held_out"]] == pytest.approx(loss)
+        assert pl["losses"]["0"] == pytest.approx(f["held_out_loss"])
+        assert pl["losses"][f"{pl['turn']:g}"] == min(pl["losses"].values())
+        assert pl["params"] == fit.turn_direction(f["params"], pl["turn"])
+    assert "leave one out" in fitted["stdout"] and "placed" in fitted["stdout"]
 
 
 def test_rerun_with_the_log_evaluates_nothing(fitted):
@@ -428,4 +439,74 @@ def test_finalist_seeds_errors(tmp_path):
     one_line_error(proc, "fit", "--finalist-seeds", "--finalists")
     proc = tool("fit", SKIN, "--finalists", "4", "--finalist-seeds", "2,x", "-o", out)
     one_line_error(proc, "fit", "--finalist-seeds", "integers")
+    assert os.listdir(tmp_path) == []
+
+
+def test_turn_direction_turns_about_the_normal():
+    """turn_direction rotates the direction in the rest plane (x, y) by the angle, counter-clockwise, keeping its
+    length and z; closed forms for the quarter and sixth turns."""
+    p = {"direction": [1.0, 0.0, 0.0], "jitter": 0.5}
+    assert fit.turn_direction(p, 90)["direction"] == pytest.approx([0.0, 1.0, 0.0], abs=1e-9)
+    assert fit.turn_direction(p, 30)["direction"] == pytest.approx([math.sqrt(3) / 2, 0.5, 0.0], abs=1e-6)
+    q = fit.turn_direction({"direction": [0.6, 0.8, 0.25]}, 150)
+    a = math.radians(150)
+    assert q["direction"] == pytest.approx([0.6 * math.cos(a) - 0.8 * math.sin(a),
+                                           0.6 * math.sin(a) + 0.8 * math.cos(a), 0.25], abs=1e-6)
+    assert fit.turn_direction(p, 0) == p and fit.turn_direction(p, 60)["jitter"] == 0.5
+    assert fit.PLACEMENT_TURNS == (0, 30, 60, 90, 120, 150)  # the half turn, since the direction's sign is irrelevant
+
+
+def test_placement_picks_the_turn_nearest_the_regions_lines(tmp_path, monkeypatch):
+    """``run_fit(place=...)`` (a fold's ``--place-held-out``): after the search, the best's direction is turned by
+    each of PLACEMENT_TURNS and scored on the held-out exemplar alone; the lowest wins. The landscape: exemplar
+    "a" (trained on) wants the direction at 20 degrees, "b" (held out) at 100 degrees (loss sin^2 of the angle off
+    it, sign-free), so from a fit at about 20 degrees the placement must turn by 90 (to 110, 10 off; 60 would be 80,
+    20 off). Its losses are b's, computed here from the turned parameters; the training never sees b; the
+    placement is logged (a rerun evaluates nothing) and scored again on the finalist seeds."""
+    import dataclasses
+
+    def angle(p: dict) -> float:
+        return math.degrees(math.atan2(p["direction"][1], p["direction"][0]))
+
+    def off(p: dict, want: float) -> float:
+        return math.sin(math.radians(angle(p) - want)) ** 2
+
+    def fake_task(task):
+        p = task["params"]
+        return {"key": task["key"], "values": {"a": {"psd": off(p, 20.0) + (p["jitter"] - 0.5) ** 2},
+                                                "b": {"psd": off(p, 100.0) + (p["jitter"] - 0.5) ** 2}},
+                "seconds": 0.0}
+
+    monkeypatch.setattr(fit, "evaluate_task", fake_task)
+    toy = _toy_setup(tmp_path)
+    fs = dataclasses.replace(toy, exemplars=[("a", toy.exemplars[0][1]), ("b", toy.exemplars[0][1])], train=["a"],
+                             dims=[fit.Dim("jitter", 0.0, 1.0), fit.Dim("direction", 0.0, 180.0)],
+                             base={"jitter": 0.2, "direction": [1.0, 0.0, 0.0]},
+                             config={"toy": 1, "pattern_seeds": [0, 1]})
+    log = fit.Log(str(tmp_path / "log.jsonl"))
+    res = fit.run_fit(fs, 6, 8, 0.2, 3, log, fit.Pool(1), place="b")
+    best = res["best"]["params"]
+    assert abs(angle(best) - 20.0) < 12.0, angle(best)  # the fit found a's lines, not b's
+    pl = res["placement"]
+    assert pl["turn"] == 90 and list(pl["losses"]) == ["0", "30", "60", "90", "120", "150"]
+    for t, v in pl["losses"].items():
+        turned = fit.turn_direction(best, float(t))
+        assert v == pytest.approx(off(turned, 100.0) + (best["jitter"] - 0.5) ** 2, abs=1e-9), t
+    assert pl["params"] == fit.turn_direction(best, 90) and pl["direction"] == pl["params"]["direction"]
+    assert "finalist_loss" not in pl
+    again = fit.run_fit(fs, 6, 8, 0.2, 3, fit.Log(log.path), fit.Pool(1), place="b")
+    assert again["evaluated"] == 0 and again["placement"] == pl
+    with_finalists = fit.run_fit(fs, 6, 8, 0.2, 3, fit.Log(log.path), fit.Pool(1), place="b", finalists=3,
+                                 finalist_seeds=[2, 3])
+    wp = with_finalists["placement"]
+    assert wp["finalist_seeds"] == [2, 3]
+    assert wp["finalist_loss"] == pytest.approx(off(wp["params"], 100.0) + (wp["params"]["jitter"] - 0.5) ** 2)
+    assert fit.run_fit(fs, 6, 8, 0.2, 3, log, fit.Pool(1))["placement"] is None  # off unless asked
+
+
+def test_place_held_out_errors(tmp_path):
+    """--place-held-out places leave-one-out folds and turns 'direction': refused before any work otherwise."""
+    out = str(tmp_path / "f.json")
+    proc = tool("fit", SKIN, SCALP, "--place-held-out", "-o", out)
+    one_line_error(proc, "fit", "--place-held-out", "--leave-one-out")
     assert os.listdir(tmp_path) == []

@@ -459,12 +459,16 @@ def setup(args: argparse.Namespace) -> FitSetup:
         raise RugaError(f"--worst-weight {args.worst_weight}: expected 0..1")
     if args.leave_one_out and len(exemplars) < 2:
         raise RugaError("--leave-one-out needs at least two exemplars")
+    if args.place_held_out and not args.leave_one_out:
+        raise RugaError("--place-held-out places the leave-one-out folds' fits: it needs --leave-one-out")
     if args.texel_size <= 0:
         raise RugaError(f"--texel-size {args.texel_size}: expected metres per pixel > 0")
     if not 32 <= args.res <= 4096:
         raise RugaError(f"--res {args.res}: expected 32..4096")
     iface = ShaderInterface.load(args.shader)
     iface.check_output(args.output)
+    if args.place_held_out and "direction" not in iface.inputs:
+        raise RugaError(f"--place-held-out turns the 'direction' parameter: shader {iface.name} has none")
     presets = load_presets()
     if args.preset not in presets:
         raise RugaError(f"unknown preset '{args.preset}' (presets: {', '.join(sorted(presets))})")
@@ -637,7 +641,7 @@ def pooled_values(parts: list[tuple[dict[str, dict[str, float]], int]]) -> dict[
 
 def run_fit(fs: FitSetup, generations: int, popsize: int | None, sigma0: float, seed: int, log: Log,
             pool: Any, preset_params: dict[str, Any] | None = None, restarts: int = 1, finalists: int = 0,
-            finalist_seeds: list[int] | None = None) -> dict[str, Any]:
+            finalist_seeds: list[int] | None = None, place: str | None = None) -> dict[str, Any]:
     """The CMA-ES loop: ask, evaluate what the log lacks (in parallel through ``pool.imap_unordered``), tell.
 
     The start point (the preset, with ``--start`` applied) is evaluated first, and ``preset_params`` (the plain
@@ -649,7 +653,11 @@ def run_fit(fs: FitSetup, generations: int, popsize: int | None, sigma0: float, 
     candidates the searches evaluated are evaluated on ``finalist_seeds`` too, and the lowest objective over both
     seed sets wins. Returns {"best", "start", "preset": log entries, "evaluated": n new, "reused": n from the log,
     "generations": g (summed over the restarts), "restarts": [each restart's best objective], "finalists": the
-    re-scoring's record or None}.
+    re-scoring's record or None, "placement": see below}.
+
+    With ``place`` (an exemplar's name, a leave-one-out fold's held-out one) the best is then placed on that
+    exemplar (:func:`choose_placement`, on the pattern seeds): "placement" holds the choice and, with finalist
+    seeds, the placed parameters' loss there on those seeds (``finalist_loss``: seeds the choice did not see).
     """
     import cma
 
@@ -732,8 +740,21 @@ def run_fit(fs: FitSetup, generations: int, popsize: int | None, sigma0: float, 
     if finalists > 0:
         best, finals = rescore_finalists(fs, list(searched.values()), finalists, list(finalist_seeds or []),
                                          lambda cands, setup: batch(cands, "finalists", track=False, on=setup))
+    placement = None
+    if place is not None:
+        def held(cands: list[dict[str, Any]], on: FitSetup = fs) -> list[float]:
+            return [exemplar_losses(e["values"], fs.scales)[place]
+                    for e in batch([(p, None) for p in cands], "placement", track=False, on=on)]
+
+        placement = choose_placement(best["params"], held)
+        if finalists > 0:
+            placement["finalist_seeds"] = list(finalist_seeds or [])
+            placement["finalist_loss"] = held([placement["params"]], fs.with_seeds(placement["finalist_seeds"]))[0]
+        chosen = placement["losses"][f"{placement['turn']:g}"]
+        _progress(f"placed on {place}: direction turned by {placement['turn']:g} degrees, loss {chosen:.4f} "
+                  f"(as fitted {placement['losses']['0']:.4f})")
     return {"best": best, "start": start, "preset": preset or start, "generations": gen, "restarts": bests,
-            "finalists": finals, **counts}
+            "finalists": finals, "placement": placement, **counts}
 
 
 def rescore_finalists(fs: FitSetup, searched: list[dict[str, Any]], n: int, seeds: list[int],
@@ -770,8 +791,9 @@ def rescore_finalists(fs: FitSetup, searched: list[dict[str, Any]], n: int, seed
 
 def leave_one_out(fs: FitSetup, generations: int, popsize: int | None, sigma0: float, seed: int, log: Log,
                   pool: Any, restarts: int = 1, finalists: int = 0,
-                  finalist_seeds: list[int] | None = None) -> list[dict[str, Any]]:
-    """For each exemplar, the same fit on all the others; the fold's best scored on the held-out exemplar.
+                  finalist_seeds: list[int] | None = None, place: bool = False) -> list[dict[str, Any]]:
+    """For each exemplar, the same fit on all the others; the fold's best scored on the held-out exemplar (and,
+    with ``place``, placed on it: :data:`PLACEMENT_TURNS`, the fold's "placement").
 
     Folds share the log with the full fit (an entry holds the values against every exemplar, so a candidate any
     fold already baked is reused; its loss is recomputed for the fold's training set). The held-out exemplar's
@@ -784,13 +806,14 @@ def leave_one_out(fs: FitSetup, generations: int, popsize: int | None, sigma0: f
         fold = dataclasses.replace(fs, train=[n for n in fs.train if n != held])
         _progress(f"leave-one-out: fitting on {', '.join(fold.train)}; {held} held out")
         r = run_fit(fold, generations, popsize, sigma0, seed, log, pool, restarts=restarts, finalists=finalists,
-                    finalist_seeds=finalist_seeds)
+                    finalist_seeds=finalist_seeds, place=held if place else None)
         best = r["best"]
         folds.append({"held_out": held, "train": fold.train, "train_loss": best["loss"],
                       "held_out_loss": exemplar_losses(best["values"], fs.scales)[held],
                       "held_out_metrics": normalised(best["values"][held], fs.scales), "params": best["params"],
                       "evaluated": r["evaluated"], "reused": r["reused"], "restarts": r["restarts"],
-                      **({"finalists": r["finalists"]} if r["finalists"] else {})})
+                      **({"finalists": r["finalists"]} if r["finalists"] else {}),
+                      **({"placement": r["placement"]} if r["placement"] else {})})
     return folds
 
 
@@ -815,6 +838,37 @@ def drop_distortion_octaves(params: dict[str, Any], octaves: int) -> dict[str, A
     g = float(params["distortion_gain"])
     kept, total = sum(g ** k for k in range(octaves)), sum(g ** k for k in range(n))
     return {**params, "distortion_octaves": octaves, "distortion": _sig(float(params["distortion"]) * kept / total)}
+
+
+#: How a pattern fitted to some regions is placed on another (``--place-held-out``, test_fitted_presets): its
+#: contrast's ``direction`` turned by each of these angles in the rest plane (degrees; sign is irrelevant, so
+#: 0..150 covers the half turn), the turn with the lowest loss on that region kept. The direction is where a
+#: region's lines run (Langer's lines turn over the body, and a scan's atlas turns each crop its own way), not
+#: what the material is: the baselines are isotropic and each keeps its best scale per region; the fitted
+#: pattern keeps its fitted scale and gets its best of six orientations, 30 degrees apart (finer than the
+#: fitted contrast bands' orientation tuning: docs/evaluation.md, "Placement").
+PLACEMENT_TURNS = (0, 30, 60, 90, 120, 150)
+
+
+def turn_direction(params: dict[str, Any], degrees: float) -> dict[str, Any]:
+    """``params`` with ``direction`` turned by ``degrees`` about the rest plane's normal (z), its length kept."""
+    x, y, *rest = list(params["direction"]) + [0.0]
+    c, s = math.cos(math.radians(degrees)), math.sin(math.radians(degrees))
+    return {**params, "direction": [_sig(c * x - s * y) + 0.0, _sig(s * x + c * y) + 0.0, float(rest[0])]}
+
+
+def choose_placement(params: dict[str, Any], held_out_losses: Any,
+                     turns: Iterable[float] = PLACEMENT_TURNS) -> dict[str, Any]:
+    """The placement of ``params`` on a region: the direction turned by each of ``turns``, scored by
+    ``held_out_losses(list of params) -> list of losses`` (that region's loss of each); the lowest wins (ties:
+    the smaller turn). The winner's loss is a minimum of noisy values: score the placed parameters on other
+    pattern seeds. Returns {"turn", "direction", "losses": {turn: loss}, "params": the placed parameters}."""
+    turns = list(turns)
+    cands = [turn_direction(params, t) for t in turns]
+    losses = [float(v) for v in held_out_losses(cands)]
+    i = min(range(len(turns)), key=lambda k: (losses[k], k))
+    return {"turn": turns[i], "direction": cands[i]["direction"], "losses": {f"{t:g}": v for t, v in zip(turns, losses)},
+            "params": cands[i]}
 
 
 # -------------------------------------------------------------------------------------- baselines
@@ -912,6 +966,10 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
                    help=f"objective = (1 - w) mean + w worst of the exemplars' losses (default {DEFAULT_WORST_WEIGHT:g})")
     p.add_argument("--leave-one-out", action="store_true",
                    help="also fit on all but one exemplar, for each, and score the held-out one (same settings and log)")
+    p.add_argument("--place-held-out", action="store_true",
+                   help="with --leave-one-out, also place each fold's fit on its held-out exemplar: the contrast's "
+                        "direction turned by 0, 30, ... 150 degrees, the best kept (on the pattern seeds; scored on "
+                        "--finalist-seeds when given), as the baselines keep their best scale")
     p.add_argument("--preset", default="skin", help="starting preset (default skin)")
     p.add_argument("--start", metavar="ENTRY.json",
                    help="start from these parameters over the preset's (`ruga analyze -o`, an earlier fit's -o)")
@@ -994,7 +1052,7 @@ def _fit_and_report(args: argparse.Namespace, fs: FitSetup) -> int:
         result = run_fit(fs, args.generations, args.popsize, args.sigma, args.seed, log, pool, fs.preset_params,
                          args.restarts, args.finalists, finalist_seeds)
         folds = leave_one_out(fs, args.generations, args.popsize, args.sigma, args.seed, log, pool, args.restarts,
-                              args.finalists, finalist_seeds) if args.leave_one_out else []
+                              args.finalists, finalist_seeds, args.place_held_out) if args.leave_one_out else []
     finally:
         pool.close()
     wall = time.perf_counter() - t0
@@ -1050,12 +1108,18 @@ def format_tables(fs: FitSetup, result: dict[str, Any], baselines: dict[str, dic
         lines.append("")
         lines.append("leave one out (fit on the others, score the held-out exemplar; per-metric: "
                      + ", ".join(fs.config["metrics"]) + ")")
-        lines.append(f"{'held out':{width}s} {'fold fit':>9s} " + " ".join(f"{f:>12s}" for f in families)
-                     + "  verdict")
+        placed = any("placement" in f for f in folds)
+        lines.append(f"{'held out':{width}s} {'fold fit':>9s} " + (f"{'placed':>9s} {'turn':>5s} " if placed else "")
+                     + " ".join(f"{f:>12s}" for f in families) + "  verdict")
         for f in folds:
             b = baselines.get(f["held_out"], {})
-            beaten = all(f["held_out_loss"] < b[fam]["loss"] for fam in b)
-            lines.append(f"{f['held_out']:{width}s} {f['held_out_loss']:9.4f} "
+            loss, cols = f["held_out_loss"], ""
+            if placed:  # the verdict on the placed fit: on the finalist seeds if any (the choice's seeds are biased)
+                pl = f["placement"]
+                loss = pl.get("finalist_loss", pl["losses"][f"{pl['turn']:g}"])
+                cols = f"{loss:9.4f} {pl['turn']:5g} "
+            beaten = all(loss < b[fam]["loss"] for fam in b)
+            lines.append(f"{f['held_out']:{width}s} {f['held_out_loss']:9.4f} " + cols
                          + " ".join(f"{b[fam]['loss']:12.4f}" for fam in families)
                          + ("  beats every baseline" if b and beaten else ("  NOT better than every baseline" if b else "")))
     return "\n".join(lines)

@@ -79,13 +79,7 @@ def test_score_held_out(scoring):
     names = list(SKINS)
     baselines = {n: {fam: {"variant": scoring["baselines"][n][fam]["variant"],
                            "loss": scoring["baselines"][n][fam]["loss"]} for fam in BASELINES} for n in names}
-    cache: dict[str, dict[str, float]] = {}
-
-    def losses(params: dict[str, Any], seeds: list[int]) -> dict[str, float]:
-        k = json.dumps([params, seeds], sort_keys=True)
-        if k not in cache:
-            cache[k] = scoring["losses"](params, seeds)
-        return cache[k]
+    losses = scoring["losses"]  # memoised: a candidate scored on a seed triple is baked once
 
     t0 = time.perf_counter()
     out: dict[str, Any] = {"baselines": baselines, "seed_sets": seed_sets, "records": {}, "shipped": {},
@@ -115,8 +109,8 @@ def test_score_held_out(scoring):
                   f"{fit.set_loss(ship, names, 0.5):.4f}; every fold, placed, beats every baseline: "
                   f"{r['seeds'][tag]['every_fold_beats_every_baseline']}")
     if os.environ.get("FIT_SHEET"):
-        full, folds = _record(summary, None)
-        _placement_sheet(scoring, folds, placements["finalists"], seed_sets[0][0], os.environ["FIT_SHEET"])
+        _placement_sheet(scoring, _record(summary, None)[1], placements["finalists"], seed_sets[0][0],
+                         os.environ["FIT_SHEET"])
     out["trusted"] = scoring["report"]["trusted"]
     out["seconds"] = round(time.perf_counter() - t0, 1)
     with open(os.environ["FIT_OUT"], "w", encoding="utf-8") as fh:

@@ -62,8 +62,15 @@ def scoring(tmp_path_factory):
     worker = fit.Worker(config)
     baselines = fit.score_baselines(exemplars, config, scales)
 
+    memo: dict[str, dict[str, float]] = {}
+
     def losses(params: dict, seeds: list[int] = HELD_OUT_SEEDS) -> dict[str, float]:
-        return fit.exemplar_losses(worker.evaluate(params, seeds), scales)
+        """Each exemplar's loss of ``params`` (the mean over ``seeds``); a candidate and seeds evaluated before
+        (by another test, or placed on several regions) are not baked again."""
+        k = json.dumps([params, list(seeds)], sort_keys=True)
+        if k not in memo:
+            memo[k] = fit.exemplar_losses(worker.evaluate(params, seeds), scales)
+        return dict(memo[k])
 
     print(f"trusted: {', '.join(report['trusted'])}")
     return {"losses": losses, "baselines": baselines, "report": report, "worker": worker, "config": config}

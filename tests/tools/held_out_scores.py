@@ -121,14 +121,15 @@ def _placement_sheet(scoring: dict[str, Any], folds: dict[str, dict[str, Any]], 
                      seed: int, path: str, size: int = 192) -> None:
     """Columns: the regions; rows: the scan, the fold's fit as fitted, placed, and placed as that scan was recorded
     (what the statistics compare; demo._scan_captures), each its seed-``seed`` bake."""
-    from rugakit.demo import SKIN_EXEMPLARS, _exemplar_tiles, _scan_captures
+    from rugakit.demo import _exemplar_tiles, _scan_captures
     from rugakit.sheet import contact_sheet, save_image
     from rugakit.texstats import Prep, display
 
     prep = Prep(highpass=8.0, scale=1)
     names = list(SKINS)
-    captures = dict(zip(names, _scan_captures(SKIN_EXEMPLARS)))
-    tiles, labels = _exemplar_tiles(SKIN_EXEMPLARS, size, prep)
+    files = tuple(os.path.basename(SKINS[n]) for n in names)  # data/ files, in the columns' order
+    captures = dict(zip(names, _scan_captures(files)))
+    tiles, labels = _exemplar_tiles(files, size, prep)
     for row in ("as fitted", "placed", "placed, recorded"):
         for n in names:
             params = folds[n] if row == "as fitted" else placed[n]["params"]

@@ -120,7 +120,7 @@ def test_leave_one_out_folds(fitted):
             assert got, t
             assert fit.exemplar_losses(got[0]["values"], scales)[f["held_out"]] == pytest.approx(loss)
         assert pl["losses"]["0"] == pytest.approx(f["held_out_loss"])
-        assert pl["losses"][f"{pl['turn']:g}"] == min(pl["losses"].values())
+        assert pl["losses"][f"{pl['turn']:g}"] == min(pl["losses"].values()) == pl["loss"]
         assert pl["params"] == fit.turn_direction(f["params"], pl["turn"])
     assert "leave one out" in fitted["stdout"] and "placed" in fitted["stdout"]
 

@@ -750,8 +750,7 @@ def run_fit(fs: FitSetup, generations: int, popsize: int | None, sigma0: float, 
         if finalists > 0:
             placement["finalist_seeds"] = list(finalist_seeds or [])
             placement["finalist_loss"] = held([placement["params"]], fs.with_seeds(placement["finalist_seeds"]))[0]
-        chosen = placement["losses"][f"{placement['turn']:g}"]
-        _progress(f"placed on {place}: direction turned by {placement['turn']:g} degrees, loss {chosen:.4f} "
+        _progress(f"placed on {place}: direction turned by {placement['turn']:g} degrees, loss {placement['loss']:.4f} "
                   f"(as fitted {placement['losses']['0']:.4f})")
     return {"best": best, "start": start, "preset": preset or start, "generations": gen, "restarts": bests,
             "finalists": finals, "placement": placement, **counts}
@@ -862,13 +861,14 @@ def choose_placement(params: dict[str, Any], held_out_losses: Any,
     """The placement of ``params`` on a region: the direction turned by each of ``turns``, scored by
     ``held_out_losses(list of params) -> list of losses`` (that region's loss of each); the lowest wins (ties:
     the smaller turn). The winner's loss is a minimum of noisy values: score the placed parameters on other
-    pattern seeds. Returns {"turn", "direction", "losses": {turn: loss}, "params": the placed parameters}."""
+    pattern seeds. Returns {"turn", "direction", "loss": the winner's, "losses": {turn: loss}, "params": the placed
+    parameters}."""
     turns = list(turns)
     cands = [turn_direction(params, t) for t in turns]
     losses = [float(v) for v in held_out_losses(cands)]
     i = min(range(len(turns)), key=lambda k: (losses[k], k))
-    return {"turn": turns[i], "direction": cands[i]["direction"], "losses": {f"{t:g}": v for t, v in zip(turns, losses)},
-            "params": cands[i]}
+    return {"turn": turns[i], "direction": cands[i]["direction"], "loss": losses[i],
+            "losses": {f"{t:g}": v for t, v in zip(turns, losses)}, "params": cands[i]}
 
 
 # -------------------------------------------------------------------------------------- baselines
@@ -1116,7 +1116,7 @@ def format_tables(fs: FitSetup, result: dict[str, Any], baselines: dict[str, dic
             loss, cols = f["held_out_loss"], ""
             if placed:  # the verdict on the placed fit: on the finalist seeds if any (the choice's seeds are biased)
                 pl = f["placement"]
-                loss = pl.get("finalist_loss", pl["losses"][f"{pl['turn']:g}"])
+                loss = pl.get("finalist_loss", pl["loss"])
                 cols = f"{loss:9.4f} {pl['turn']:5g} "
             beaten = all(loss < b[fam]["loss"] for fam in b)
             lines.append(f"{f['held_out']:{width}s} {f['held_out_loss']:9.4f} " + cols

@@ -24,7 +24,7 @@ float ruga_wrinkle_response(float eps_c, float eps_s, float threshold, float ful
 }
 
 // ---------------------------------------------------------------------------------------------------------
-// Physical response (response_model "physical", issue #16): a stiff film of thickness h and plane-strain
+// Physical response (response_model "physical"): a stiff film of thickness h and plane-strain
 // modulus Ebar_f = E_f/(1 - nu_f^2) bonded to a thick compliant foundation Ebar_s, compressed uniaxially.
 //
 // Small-amplitude buckling (Allen 1969, "Analysis and Design of Structural Sandwich Panels"; Chen &
@@ -58,7 +58,7 @@ float ruga_wrinkle_response(float eps_c, float eps_s, float threshold, float ful
 // and the strain response is A(eps) / A(full_compression) (1 at full_compression, growing past it as (3)
 // does, so wrinkle_amount = min(response, 1)). stretch_smoothing acts as in the artist model.
 
-// Finite strain (issue #16: the wavelength under strong compression). The classical (1) is a small-strain result.
+// Finite strain (the wavelength under strong compression). The classical (1) is a small-strain result.
 // Jiang, Khang, Song, Huang & Rogers 2007 (PNAS 104, 15607, "Finite deformation mechanics in buckled thin films
 // on compliant supports", Eq. 2-4) bond a stress-free film to a substrate pre-stretched by eps_pre and release it;
 // with the substrate's geometric and constitutive nonlinearity kept to the next order, the wavelength measured on
@@ -72,7 +72,7 @@ float ruga_wrinkle_response(float eps_c, float eps_s, float threshold, float ful
 // is left, on the rest pose, is
 //     lambda_rest = lambda_def / sigma2 = lambda0 (1 + xi)^(-1/3),  f_rest = f0 (1 + xi)^(1/3)            (6)
 // 0.6% shorter at 10% shortening (eps_c 0.11), 3.0% at 30% (eps_c 0.43), 5.2% at 40% (eps_c 0.67), 1 at rest.
-// (Cerda & Mahadevan 2003's lambda ~ strain^(-1/4) is the other case the issue names: a free sheet stretched
+// (Cerda & Mahadevan 2003's lambda ~ strain^(-1/4) is the other case in the literature: a free sheet stretched
 // along the crests, whose only foundation is the tension; on a foundation as stiff as the dermis the tension
 // term is a small correction and it needs the sheet's length, which a shader does not have: not implemented.)
 // (6) enters the amplitude by the length condition (4): the same slopes at a shorter wavelength are lower.
@@ -151,8 +151,8 @@ float ruga_gauss_arc(float c, float k, output float dk)
 // is a fit of the root itself: k(c) = sqrt(1 - c^2) P(c), P the least-squares quintic through the 12-point root
 // at 500 points of c in [0.001, 0.999] (P(0) ~ sqrt(pi/2), where E|Z| k = 1; P(1) = 1 to first order);
 // it is within 7.0e-4 of the root, and one Newton step brings that to 2.4e-7 (float rounding) at every c
-// (tools/rugakit/folds_ref.py: fold_rms_start_fit, fold_rms_newton_error). Issue #16's budget: this replaced six
-// steps from the first-order start c + k^2 / (2 c) = 1, for a sixth of the cost, the same floats to ~2 ulp.
+// (tools/rugakit/folds_ref.py: fold_rms_start_fit, fold_rms_newton_error). For the cost budget this replaced six steps
+// from the first-order start c + k^2 / (2 c) = 1: a sixth of the cost, the same floats to ~2 ulp.
 #define RUGA_FOLD_K_P5 -0.2314246624213015
 #define RUGA_FOLD_K_P4 0.4573876296108601
 #define RUGA_FOLD_K_P3 -0.26466221648173566
@@ -174,14 +174,89 @@ float ruga_fold_rms(float eps, float eps_cr, float lambda)
     return k * (1.0 - eps_cr) * lambda / (2.0 * M_PI);
 }
 
+// The phasor field (include/ruga/noise/phasor.h) is no Gaussian field: its slopes are those of its periodic
+// profile, h = A p_r(phi), phi advancing 2 pi f across the folds, so the length condition (4) is solved for that
+// profile: with p_r'(phi) = sum_{n=1..4} n r^(n-1) sin(n phi),
+//     mean_phi sqrt(c^2 + kappa^2 p_r'(phi)^2) = 1,   kappa = 2 pi f A / (1 - eps_cr)                     (7)
+// (r = 0, the sinusoid, is (4) itself) and the rms height is A rms(p_r). The mean by the midpoint rule on 8 nodes
+// over [0, pi] (p_r'^2 is even and 2 pi periodic; the rule is exact for its mean, E[p_r'^2] = sum n^2 r^(2n-2) / 2),
+// solved by Newton in u = kappa^2: sqrt(c^2 + u p^2) is concave in u, so from the first-order root
+// u0 = 2 c (1 - c) / E[p_r'^2] the steps climb to the root from below; two steps are within 1.1% of SciPy's quad
+// for r <= 0.5 and shortenings up to 40% (the quadrature's error; tools/rugakit/folds_ref.py, tests/shaders/
+// unit_folds). Written without a loop, as ruga_gauss_arc, so OSL folds it where its inputs are constant.
+void ruga_profile_arc_node(float c2, float u, float r, float s1, float s2, float s3, float s4, output float e,
+                           output float du)
+{
+    float p = s1 + r * (2.0 * s2 + r * (3.0 * s3 + r * 4.0 * s4));
+    float p2 = p * p;
+    float q = sqrt(c2 + u * p2);
+    e += q;
+    du += 0.5 * p2 / max(q, 1e-30);
+}
+
+// (7)'s mean arc factor at u = kappa^2 and its derivative in u.
+float ruga_profile_arc(float c2, float u, float r, output float du)
+{
+    float e = 0.0;
+    du = 0.0;
+    ruga_profile_arc_node(c2, u, r, 0.19509032, 0.38268343, 0.55557023, 0.70710678, e, du);
+    ruga_profile_arc_node(c2, u, r, 0.55557023, 0.92387953, 0.98078528, 0.70710678, e, du);
+    ruga_profile_arc_node(c2, u, r, 0.83146961, 0.92387953, 0.19509032, -0.70710678, e, du);
+    ruga_profile_arc_node(c2, u, r, 0.98078528, 0.38268343, -0.83146961, -0.70710678, e, du);
+    ruga_profile_arc_node(c2, u, r, 0.98078528, -0.38268343, -0.83146961, 0.70710678, e, du);
+    ruga_profile_arc_node(c2, u, r, 0.83146961, -0.92387953, 0.19509032, 0.70710678, e, du);
+    ruga_profile_arc_node(c2, u, r, 0.55557023, -0.92387953, 0.98078528, -0.70710678, e, du);
+    ruga_profile_arc_node(c2, u, r, 0.19509032, -0.38268343, 0.55557023, -0.70710678, e, du);
+    du *= 0.125;
+    return e * 0.125;
+}
+
+// rms height of the phasor field with crease ratio r at shortening eps (0 below eps_cr), by (7).
+float ruga_fold_profile_rms(float eps, float eps_cr, float lambda, float r)
+{
+    if (!(eps > eps_cr) || !(eps < 1.0))
+        return 0.0;
+    float c = (1.0 - eps) / (1.0 - eps_cr);
+    float c2 = c * c;
+    float r2 = r * r;
+    float mp2 = 0.5 * (1.0 + r2 * (4.0 + r2 * (9.0 + 16.0 * r2)));  // E[p_r'^2]
+    float u = 2.0 * c * (1.0 - c) / mp2;
+    float du;
+    for (int i = 0; i < 2; i++) {
+        float e = ruga_profile_arc(c2, u, r, du);
+        u -= (e - 1.0) / max(du, 1e-12);
+    }
+    float kappa = sqrt(max(u, 0.0));
+    float rms_p = sqrt(0.5 * (1.0 + r2 * (1.0 + r2 * (1.0 + r2))));  // rms(p_r), as ruga_phasor_profile_rms
+    return kappa * (1.0 - eps_cr) * lambda / (2.0 * M_PI) * rms_p;
+}
+
+// The crease ratio r of the phasor profile as the folds develop under the mechanics (phasor.h): the second
+// harmonic's share grows with the steepness k A, which grows as sqrt(eps - eps_cr) past onset (3), so
+//     r(eps) = crease sqrt(clamp((eps - eps_cr) / (eps_k - eps_cr), 0, 1))
+// reaching `crease` at the crease onset eps_k (a neo-Hookean half-space creases at 0.354 shortening: Hong, Zhao &
+// Suo 2009, Appl. Phys. Lett. 95, 111901; Hohlfeld & Mahadevan 2011; film/substrate bilayers 0.27-0.46: Diab, Zhang,
+// Zhao, Gao & Kim 2013, Proc. R. Soc. A 469, 20120753) and held there past it. 0 at onset: the sinusoid.
+float ruga_fold_crease_ratio(float eps, float eps_cr, float eps_k, float crease)
+{
+    float t = clamp((eps - eps_cr) / max(eps_k - eps_cr, 1e-6), 0.0, 1.0);
+    return clamp(crease, 0.0, 0.5) * sqrt(t);
+}
+
 // The physical response: frequency f (1/lambda), rms amplitude amp at compression eps_c (the shader's
 // 1/sigma2 - 1) and stretch eps_s, and the response fraction (amp over its value at full_compression,
 // given as a shortening too), and the critical shortening eps_cr.
 // With finite_strain, f is the carrier of (6) and f0 the small-strain (1) the impulse grid is laid out for (see
 // above); without, f = f0.
-void ruga_physical_response_finite(float h, float r, float eps_c, float eps_s, float full, float smoothing,
-                                   int finite_strain, output float f, output float f0, output float amp,
-                                   output float response, output float eps_cr)
+// The field the amplitude is solved for: the Gabor sum's Gaussian slopes, or the phasor profile's by (7), whose
+// crease ratio crease_r follows ruga_fold_crease_ratio (crease, crease_onset eps_k as a shortening).
+#define RUGA_FOLD_FIELD_GAUSSIAN 0
+#define RUGA_FOLD_FIELD_PROFILE 1
+
+void ruga_physical_response_fold(float h, float r, float eps_c, float eps_s, float full, float smoothing,
+                                 int finite_strain, int field, float crease, float crease_onset, output float f,
+                                 output float f0, output float amp, output float response, output float eps_cr,
+                                 output float crease_r)
 {
     float lambda = ruga_fold_wavelength(h, r);
     f0 = clamp(1.0 / lambda, 1e-3, 1e5);  // omega's range: the noise's cell arithmetic stays in range
@@ -190,16 +265,35 @@ void ruga_physical_response_finite(float h, float r, float eps_c, float eps_s, f
     f = min(f0 * ff, 1e5);
     eps_cr = ruga_fold_critical_strain(r);
     float eps = max(eps_c, 0.0) / (1.0 + max(eps_c, 0.0));
-    float a = ruga_fold_rms(eps, eps_cr, 1.0 / f);
-    float full_eps = clamp(full, 0.0, 100.0) / (1.0 + clamp(full, 0.0, 100.0));
-    float a_full = ruga_fold_rms(max(full_eps, eps_cr + 1e-4), eps_cr, 1.0 / min(f0 * ff_full, 1e5));
+    float full_eps = max(clamp(full, 0.0, 100.0) / (1.0 + clamp(full, 0.0, 100.0)), eps_cr + 1e-4);
+    float lambda_full = 1.0 / min(f0 * ff_full, 1e5);
+    float a, a_full;
+    if (field == RUGA_FOLD_FIELD_PROFILE) {
+        crease_r = ruga_fold_crease_ratio(eps, eps_cr, crease_onset, crease);
+        a = ruga_fold_profile_rms(eps, eps_cr, 1.0 / f, crease_r);
+        a_full = ruga_fold_profile_rms(full_eps, eps_cr, lambda_full,
+                                       ruga_fold_crease_ratio(full_eps, eps_cr, crease_onset, crease));
+    } else {
+        crease_r = 0.0;
+        a = ruga_fold_rms(eps, eps_cr, 1.0 / f);
+        a_full = ruga_fold_rms(full_eps, eps_cr, lambda_full);
+    }
     float soft = 1.0 / (1.0 + max(smoothing, 0.0) * max(eps_s, 0.0));
     amp = isfinite(a) ? a * soft : 0.0;
     response = a_full > 0.0 ? amp / a_full : 0.0;
 }
 
+void ruga_physical_response_finite(float h, float r, float eps_c, float eps_s, float full, float smoothing,
+                                   int finite_strain, output float f, output float f0, output float amp,
+                                   output float response, output float eps_cr)
+{
+    float crease_r;
+    ruga_physical_response_fold(h, r, eps_c, eps_s, full, smoothing, finite_strain, RUGA_FOLD_FIELD_GAUSSIAN, 0.0, 0.35,
+                                f, f0, amp, response, eps_cr, crease_r);
+}
+
 // ---------------------------------------------------------------------------------------------------------
-// Painted skin regions (issue #16): three physical materials, 0 (Film Thickness / Stiffness Ratio), 1 (Region
+// Painted skin regions: three physical materials, 0 (Film Thickness / Stiffness Ratio), 1 (Region
 // Film Thickness / Region Stiffness Ratio) and 2 (Region 2 ...), blended by two masks (a primvar or a texture
 // channel each) as a partition of unity:
 //     w1 = clamp(region, 0, 1),  w2 = clamp(region2, 0, 1),  both scaled by 1/(w1 + w2) where w1 + w2 > 1,

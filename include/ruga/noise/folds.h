@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Copyright Contributors to the Ruga Project.
 //
-// Fold morphology (issue #16): the crease profile that turns a near-sinusoidal wrinkle field into narrow
+// Fold morphology of the Gabor fold field: the crease profile that turns a near-sinusoidal wrinkle field into narrow
 // valleys between broad crests as the compression grows, with its exact derivative.
 //
 // Why a profile map. A stiff film on a soft foundation buckles first into a sinusoid (Allen 1969; Chen &
@@ -86,18 +86,40 @@ float ruga_fold_localised_gain(float beta)
     return sqrt((1.0 + b2) / (1.0 + 0.25 * b2));
 }
 
-// One fold field: rms amplitude `amp` at frequency f (cycles per domain unit), crest elongation L, sharpness s,
-// on the domain point q (rest pose, or scaled st when dims = 2) across direction dir (unit), its crests curved by
-// kappa along crest_dir (gabor.h, "Curved crests"; kappa = 0: straight, crest_dir unused). Faded by the
-// footprint filter (gain at f, Lagae & Drettakis 2011); the sharpness fades with it (the crease's harmonics are
-// the first the footprint loses). Returns the height amp gain y(n(q')), q' = q + the micro-movement drift, and
-// its exact gradient with respect to q' (grad; the drift's own slope, below micro_movement, is left out as
-// it always was), the filter gain, and the Gabor parameters for the bump-to-roughness.
-// The carrier frequency f may differ from f_grid, the frequency the impulse grid, the envelope and the
-// normalisation are laid out for (the finite-strain wavelength, response.h (6): f follows the strain, f_grid the
-// material only, so the impulses stay put as f changes); the spectrum is then centred at f with the spread of f_grid.
-// beta > 0 adds the subharmonic of period doubling (fold localisation, below), with share beta^2 / (1 + beta^2) of
-// the variance before the profile; beta = 0 is the field as before, bit for bit.
+// The fold kernel at carrier frequency f (cycles per domain unit) on an impulse grid laid out for f_grid (the
+// finite-strain wavelength, response.h (6): f follows the strain, f_grid the material only, so the impulses stay
+// put as f changes; the spectrum is then centred at f with the spread of f_grid), its crests curved by kappa along
+// crest_dir (gabor.h, "Curved crests"; kappa = 0: straight, crest_dir unused). kappa is bounded to radii beyond the
+// kernel's reach R = r L (its cell size), where the circles' centre stays outside every kernel reaching the point,
+// and is 0 where the bend across the reach, kappa R^2 / 2, is under 1e-3 of a wavelength (a straight field's float
+// residue: the curved carrier costs a few ns an impulse). Shared by the Gabor and the phasor fold fields.
+ruga_gabor_params ruga_fold_kernel(float f, float f_grid, float bandwidth, float impulses, int seed, float L,
+                                   int dims, float kappa, vector crest_dir)
+{
+    ruga_gabor_params g = ruga_gabor_setup_crest(f_grid, bandwidth, impulses, seed, dims, L);
+    g.f = max(f, 1e-6);
+    float reach = g.r * g.L;
+    g.kappa = fabs(kappa) * reach * reach * f_grid < 2e-3 ? 0.0 : clamp(kappa, -0.99 / reach, 0.99 / reach);
+    g.tc = crest_dir;
+    return g;
+}
+
+// The domain point with the micro-movement: a small, high-frequency drift of the folds with time, on the grid's
+// scale (its own slope is left out of the gradient, as it always was).
+point ruga_fold_drift(point q, float f_grid, float micro_movement, float micro_time)
+{
+    if (micro_movement > 0.0)
+        return q + (micro_movement / f_grid) * (vector(noise("perlin", q * (0.5 * f_grid), micro_time)) - vector(0.5));
+    return q;
+}
+
+// The Gabor fold field: rms amplitude `amp` at frequency f, crest elongation L, sharpness s, on the domain point q
+// (rest pose, or scaled st when dims = 2) across direction dir (unit); the kernel as ruga_fold_kernel. Faded by
+// the footprint filter (gain at f, Lagae & Drettakis 2011); the sharpness fades with it (the crease's harmonics are
+// the first the footprint loses). Returns the height amp gain y(n(q')), q' the drifted point, and its exact
+// gradient with respect to q' (grad), the filter gain, and the Gabor parameters for the bump-to-roughness.
+// beta > 0 adds the subharmonic of period doubling (fold localisation, above), with share beta^2 / (1 + beta^2) of
+// the variance before the profile; beta = 0 is the field without it, bit for bit.
 float ruga_fold_field_localised(float amp, float f, float f_grid, float s, float beta, float bandwidth,
                                 float impulses, int seed, float L, int dims, point q, vector dir, float kappa,
                                 vector crest_dir, vector dqdx, vector dqdy, float filter_width, float micro_movement,
@@ -112,32 +134,22 @@ float ruga_fold_field_localised(float amp, float f, float f_grid, float s, float
         if (beta > 0.0)
             gain_sub = ruga_filter_gain(fv, 0.5 * f);  // the subharmonic is filtered at its own frequency
     }
-    g = ruga_gabor_setup_crest(f_grid, bandwidth, impulses, seed, dims, L);
-    g.f = max(f, 1e-6);  // the carrier (= f_grid unless the wavelength follows the strain)
-    // curved crests (gabor.h): kappa, the crests' curvature along crest_dir, bounded to radii beyond the kernel's
-    // reach R = r L (its cell size), where the circles' centre stays outside every kernel reaching q; 0 where the
-    // bend across the reach, kappa R^2 / 2, is under 1e-3 of a wavelength (a straight field's float residue:
-    // the curved carrier costs a few ns an impulse)
-    float reach = g.r * g.L;
-    g.kappa = fabs(kappa) * reach * reach * f_grid < 2e-3 ? 0.0 : clamp(kappa, -0.99 / reach, 0.99 / reach);
-    g.tc = crest_dir;
+    g = ruga_fold_kernel(f, f_grid, bandwidth, impulses, seed, L, dims, kappa, crest_dir);
     if (!(amp * gain > 0.0))  // early out: nothing compressed, or nothing the footprint can resolve
         return 0.0;
-    point qm = q;
-    if (micro_movement > 0.0)  // small, high-frequency drift of the folds with time (on the grid's scale)
-        qm += (micro_movement / f_grid) * (vector(noise("perlin", q * (0.5 * f_grid), micro_time)) - vector(0.5));
+    point qm = ruga_fold_drift(q, f_grid, micro_movement, micro_time);
     vector gn;
     float n;
     if (beta > 0.0) {
         // n' = (n + beta (gain_sub / gain) m) / sqrt(1 + beta^2): unit variance where both are resolved; the
         // subharmonic fades with its own gain (>= gain) as the footprint grows
-        vector gm;
-        float m;
-        n = dims == 2 ? ruga_gabor2_sub(g, qm, dir, 1, gn, m, gm) : ruga_gabor3_sub(g, qm, dir, 1, gn, m, gm);
+        ruga_gabor_acc a = ruga_gabor_sums(g, qm, dir, RUGA_GABOR_SUB, dims);
+        n = a.re;
+        gn = a.gre;
         float bs = beta * gain_sub / gain;
         float inv = 1.0 / sqrt(1.0 + beta * beta);
-        n = (n + bs * m) * inv;
-        gn = (gn + bs * gm) * inv;
+        n = (n + bs * a.hre) * inv;
+        gn = (gn + bs * a.hgre) * inv;
     } else {
         n = dims == 2 ? ruga_gabor2(g, qm, dir, gn) : ruga_gabor3(g, qm, dir, gn);
     }

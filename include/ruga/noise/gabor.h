@@ -34,7 +34,7 @@
 // c_2 = 0.57366, c_3 = 0.42692. The a^dims of lambda cancels, so the noise has unit variance at every
 // frequency.
 //
-// Elongated kernels (issue #16: folds coherent along their crests). A fold is a long crest across the
+// Elongated kernels (folds coherent along their crests). A fold is a long crest across the
 // compression; the isotropic envelope makes the height's autocorrelation along a crest (that of the kernel:
 // exp(-pi a^2 |tau|^2 / 2) without the window) fall to one half at 0.69 wavelengths for one octave, 1.34 for
 // half an octave (the windowed kernel's autocorrelation integrated numerically: tools/rugakit/folds_ref.py;
@@ -52,7 +52,7 @@
 // product, and the normalisation, do not depend on L. L = 1 is the isotropic kernel above, term for term.
 
 //
-// Curved crests (issue #16: folds following a curved compression field). Each kernel's carrier is straight: drawn
+// Curved crests (folds following a curved compression field). Each kernel's carrier is straight: drawn
 // along the direction d at the shading point, its crests leave a crest line of curvature kappa by s^2 kappa / 2 at a
 // distance s along it, so on a turning field the crests stay coherent for fewer wavelengths than on a straight one
 // (docs/folds.md). With kappa and the crest tangent t at the shading point p, the carrier is measured across the
@@ -74,8 +74,8 @@
 // direction field (the host's per-vertex strain_curvature); |kappa| < 1 / (r L) keeps o beyond every kernel that
 // reaches p. Even in d: d, kappa -> -d, -kappa gives xc -> -xc.
 //
-// The subharmonic (issue #16: period doubling, fold localisation; include/ruga/noise/folds.h). ruga_gabor3_sub and
-// ruga_gabor2_sub return, with the noise, a second field from the same impulses: the kernels of negative weight
+// The subharmonic (period doubling, fold localisation; include/ruga/noise/folds.h). The RUGA_GABOR_SUB sums
+// (below) return, with the noise, a second field from the same impulses: the kernels of negative weight
 // at half the carrier, min(w, 0) env(x) cos(pi f d.x). A kernel of negative weight has a valley at its centre;
 // its subharmonic deepens that valley and lifts the two at +-1 wavelength (cos(pi f d.x) = 1, -1 there) and leaves
 // the crests between (cos = 0): alternate valleys deepen, the period doubles (Brau et al. 2011), and only valleys
@@ -83,8 +83,7 @@
 // E[min(w, 0)] lambda Int env cos(pi f u) ~ exp(-pi f^2 / (4 a^2)) < 1e-6 for bandwidths <= 1 (0 in practice)
 // and its variance lambda E[w^2 1(w < 0)] Int g^2 = half the noise's (E[w^2 1(w < 0)] = 1/6 against 1/3; the
 // cos^2 term's 2(f/2) part is again < 1e-5), so it is normalised by sqrt(2) g.norm to unit variance. Cost: one
-// sincos of the half angle replaces the full one (cos = 2 ch^2 - 1, sin = 2 sh ch). sub = 0 is ruga_gabor3 as
-// before, instruction for instruction (OSL folds the constant flag).
+// sincos of the half angle replaces the full one (cos = 2 ch^2 - 1, sin = 2 sh ch). The real mode is the noise alone.
 
 #ifndef RUGA_NOISE_GABOR_H
 #define RUGA_NOISE_GABOR_H
@@ -153,12 +152,44 @@ int ruga_gabor_impulse(int state, int s)
     return ruga_hash(state + (s + 1) * RUGA_HASH_STREAM);
 }
 
-// One impulse of the fold kernels (ruga_gabor3_folds / ruga_gabor2_folds): weight w = 2 u(hw) - 1, envelope
-// exp(k Q) (1 - Q/r^2)^2 at the elongated squared distance Q, carrier cos(2 pi f xd); accumulates the value and its
-// gradient (gq = grad Q / 2 = iL2 x + (1 - iL2) xd d; d = grad xd, the carrier's direction), and with sub the
-// half-frequency term of the negative-weight kernels (msum, mgsum: the subharmonic, from the half angle).
-void ruga_gabor_accumulate(int hw, float Q, float xd, vector gq, vector d, float k, float rinv2, float w2pi, int sub,
-                           output float value, output vector gsum, output float msum, output vector mgsum)
+// What one traversal of the impulses accumulates (ruga_gabor_accumulate), by mode:
+//   RUGA_GABOR_REAL    the real kernels: re = sum e cos(2 pi f xd), gre its gradient;
+//   RUGA_GABOR_SUB     and the subharmonic of the negative-weight kernels (hre, hgre; "The subharmonic" above);
+//   RUGA_GABOR_PHASOR  the complex sum (Tricard et al. 2019, "Procedural Phasor Noise", ACM TOG 38(4) 57, Eq. 3):
+//                      re + i im = sum e exp(i 2 pi f xd), with the gradients of both parts;
+//   RUGA_GABOR_PHASOR_HALF  and the complex sum of the same kernels at half the carrier, hre + i him
+//                      (include/ruga/noise/phasor.h: period doubling).
+// The modes are constants at every call site, so OSL's optimiser drops the branches a mode does not take.
+#define RUGA_GABOR_REAL 0
+#define RUGA_GABOR_SUB 1
+#define RUGA_GABOR_PHASOR 2
+#define RUGA_GABOR_PHASOR_HALF 3
+
+struct ruga_gabor_acc {
+    float re;      // sum of the real kernels (cos carriers)
+    vector gre;    // its gradient
+    float im;      // phasor modes: the sum of the sin carriers
+    vector gim;
+    float hre;     // the half-carrier sums: SUB, negative weights only (cos); PHASOR_HALF, every kernel
+    vector hgre;
+    float him;     // PHASOR_HALF: the half-carrier sin sum
+    vector hgim;
+};
+
+ruga_gabor_acc ruga_gabor_acc_zero()
+{
+    ruga_gabor_acc a;
+    a.re = 0.0; a.gre = vector(0); a.im = 0.0; a.gim = vector(0);
+    a.hre = 0.0; a.hgre = vector(0); a.him = 0.0; a.hgim = vector(0);
+    return a;
+}
+
+// One impulse of the fold kernels: weight w = 2 u(hw) - 1, envelope exp(k Q) (1 - Q/r^2)^2 at the elongated
+// squared distance Q, carrier exp(i 2 pi f xd); accumulates what `mode` asks for (above) and the gradients
+// (gq = grad Q / 2 = iL2 x + (1 - iL2) xd d; d = grad xd, the carrier's direction). The half-angle modes take one
+// sincos of the half angle and the full angle from it (cos = 2 ch^2 - 1, sin = 2 sh ch).
+void ruga_gabor_accumulate(int hw, float Q, float xd, vector gq, vector d, float k, float rinv2, float w2pi, int mode,
+                           output ruga_gabor_acc acc)
 {
     float w = 2.0 * ruga_hash_to_unit(hw) - 1.0;
     float win = 1.0 - Q * rinv2;
@@ -168,20 +199,28 @@ void ruga_gabor_accumulate(int hw, float Q, float xd, vector gq, vector d, float
     float ede = 2.0 * k * e - 4.0 * rinv2 * ew;
     float ph = w2pi * xd;
     float c, sn;
-    if (sub) {  // the subharmonic: the half angle, and the full one from it
+    if (mode == RUGA_GABOR_SUB || mode == RUGA_GABOR_PHASOR_HALF) {  // the half angle, and the full one from it
         float ch, sh;
         sincos(0.5 * ph, sh, ch);
         c = 2.0 * ch * ch - 1.0;
         sn = 2.0 * sh * ch;
-        if (w < 0.0) {
-            msum += e * ch;
-            mgsum += (ede * ch) * gq - (e * 0.5 * w2pi * sh) * d;
+        if (mode == RUGA_GABOR_PHASOR_HALF || w < 0.0) {
+            acc.hre += e * ch;
+            acc.hgre += (ede * ch) * gq - (e * 0.5 * w2pi * sh) * d;
+        }
+        if (mode == RUGA_GABOR_PHASOR_HALF) {
+            acc.him += e * sh;
+            acc.hgim += (ede * sh) * gq + (e * 0.5 * w2pi * ch) * d;
         }
     } else {
         sincos(ph, sn, c);
     }
-    value += e * c;
-    gsum += (ede * c) * gq - (e * w2pi * sn) * d;
+    acc.re += e * c;
+    acc.gre += (ede * c) * gq - (e * w2pi * sn) * d;
+    if (mode >= RUGA_GABOR_PHASOR) {
+        acc.im += e * sn;
+        acc.gim += (ede * sn) * gq + (e * w2pi * c) * d;
+    }
 }
 
 // The curved carrier ("Curved crests"): from x's components xd along d and xt along the crest tangent, the
@@ -191,10 +230,10 @@ float ruga_gabor_curved(float kappa, float xd, float xt)
     return xd - 0.5 * kappa * xt * xt;
 }
 
-// The impulses of one 3D cell (the loop body of ruga_gabor3_sub, called once per cell of a row).
-void ruga_gabor_cell3(ruga_gabor_params g, point p, vector d, int sub, float cx, float cy, float cz, int hyz,
+// The impulses of one 3D cell (the loop body of ruga_gabor3_acc, called once per cell of a row).
+void ruga_gabor_cell3(ruga_gabor_params g, point p, vector d, int mode, float cx, float cy, float cz, int hyz,
                       float cell_size, float R2, float r2, float iL2, float oL2, float k, float rinv2, float w2pi,
-                      output float value, output vector gsum, output float msum, output vector mgsum)
+                      output ruga_gabor_acc acc)
 {
     point cell = point(cx, cy, cz);
     int state = ruga_hash(int(cx) ^ hyz);
@@ -211,20 +250,24 @@ void ruga_gabor_cell3(ruga_gabor_params g, point p, vector d, int sub, float cx,
         float Q = xd * xd + (x2 - xd * xd) * iL2;  // elongated: Q = x2 when L = 1
         if (Q >= r2)
             continue;
-        ruga_gabor_accumulate(ruga_hash(h), Q, xd, iL2 * x + oL2 * xd * d, d, k, rinv2, w2pi, sub, value, gsum, msum,
-                              mgsum);
+        ruga_gabor_accumulate(ruga_hash(h), Q, xd, iL2 * x + oL2 * xd * d, d, k, rinv2, w2pi, mode, acc);
     }
 }
 
-// 3D noise at p (domain units) with frequency direction d (unit); returns the normalised value and its
-// gradient with respect to p. d and -d give the same pattern.
-float ruga_gabor3_sub(ruga_gabor_params g, point p, vector d, int sub, output vector grad, output float sv,
-                      output vector sgrad)
+// Scales every sum of a traversal to unit variance: g.norm for the carriers (the sin sums have the cos sums'
+// variance: sin^2 also averages to 1/2), sqrt(2) g.norm for SUB's half of the kernels (see "The subharmonic").
+void ruga_gabor_acc_normalise(ruga_gabor_params g, int mode, output ruga_gabor_acc acc)
 {
-    float value = 0.0;
-    vector gsum = vector(0);
-    float msum = 0.0;
-    vector mgsum = vector(0);
+    float hn = mode == RUGA_GABOR_SUB ? g.norm * M_SQRT2 : g.norm;
+    acc.re *= g.norm; acc.gre *= g.norm; acc.im *= g.norm; acc.gim *= g.norm;
+    acc.hre *= hn; acc.hgre *= hn; acc.him *= hn; acc.hgim *= hn;
+}
+
+// 3D sums at p (domain units) with frequency direction d (unit), normalised; gradients with respect to p.
+// The real sums are even in d (d and -d give the same pattern), the sin sums odd.
+ruga_gabor_acc ruga_gabor3_acc(ruga_gabor_params g, point p, vector d, int mode)
+{
+    ruga_gabor_acc acc = ruga_gabor_acc_zero();
     float cell_size = g.r * g.L;
     point q = p / cell_size;
     float cx = floor(q[0]), cy = floor(q[1]), cz = floor(q[2]);
@@ -255,32 +298,20 @@ float ruga_gabor3_sub(ruga_gabor_params g, point p, vector d, int sub, output ve
             int hyz = ruga_hash(int(cy + j) ^ hz);
             float y = cy + j, z = cz + l;
             if (exm2 + eyz2 < 1.0)
-                ruga_gabor_cell3(g, p, d, sub, cx - 1, y, z, hyz, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, value,
-                                 gsum, msum, mgsum);
-            ruga_gabor_cell3(g, p, d, sub, cx, y, z, hyz, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, value, gsum,
-                             msum, mgsum);
+                ruga_gabor_cell3(g, p, d, mode, cx - 1, y, z, hyz, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, acc);
+            ruga_gabor_cell3(g, p, d, mode, cx, y, z, hyz, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, acc);
             if (exp2_ + eyz2 < 1.0)
-                ruga_gabor_cell3(g, p, d, sub, cx + 1, y, z, hyz, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, value,
-                                 gsum, msum, mgsum);
+                ruga_gabor_cell3(g, p, d, mode, cx + 1, y, z, hyz, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, acc);
         }
     }
-    grad = gsum * g.norm;
-    sv = msum * (g.norm * M_SQRT2);
-    sgrad = mgsum * (g.norm * M_SQRT2);
-    return value * g.norm;
+    ruga_gabor_acc_normalise(g, mode, acc);
+    return acc;
 }
 
-float ruga_gabor3(ruga_gabor_params g, point p, vector d, output vector grad)
-{
-    float sv;
-    vector sg;
-    return ruga_gabor3_sub(g, p, d, 0, grad, sv, sg);
-}
-
-// The impulses of one 2D cell (the loop body of ruga_gabor2_sub); d2 in components 0, 1.
-void ruga_gabor_cell2(ruga_gabor_params g, point p, vector d2, int sub, float cx, float cy, int hy, float cell_size,
-                      float R2, float r2, float iL2, float oL2, float k, float rinv2, float w2pi, output float value,
-                      output vector gsum, output float msum, output vector mgsum)
+// The impulses of one 2D cell (the loop body of ruga_gabor2_acc); d2 in components 0, 1.
+void ruga_gabor_cell2(ruga_gabor_params g, point p, vector d2, int mode, float cx, float cy, int hy, float cell_size,
+                      float R2, float r2, float iL2, float oL2, float k, float rinv2, float w2pi,
+                      output ruga_gabor_acc acc)
 {
     int state = ruga_hash(int(cx) ^ hy);
     int n = ruga_gabor_count(g.m, state);
@@ -298,19 +329,15 @@ void ruga_gabor_cell2(ruga_gabor_params g, point p, vector d2, int sub, float cx
         float Q = xd * xd + (x2 - xd * xd) * iL2;
         if (Q >= r2)
             continue;
-        ruga_gabor_accumulate(ruga_hash(h), Q, xd, iL2 * vector(xx, xy, 0) + oL2 * xd * d2, d2, k, rinv2, w2pi, sub,
-                              value, gsum, msum, mgsum);
+        ruga_gabor_accumulate(ruga_hash(h), Q, xd, iL2 * vector(xx, xy, 0) + oL2 * xd * d2, d2, k, rinv2, w2pi, mode,
+                              acc);
     }
 }
 
-// 2D noise on (p[0], p[1]); d in components 0, 1; grad in components 0, 1.
-float ruga_gabor2_sub(ruga_gabor_params g, point p, vector d, int sub, output vector grad, output float sv,
-                      output vector sgrad)
+// 2D sums on (p[0], p[1]); d in components 0, 1; gradients in components 0, 1.
+ruga_gabor_acc ruga_gabor2_acc(ruga_gabor_params g, point p, vector d, int mode)
 {
-    float value = 0.0;
-    vector gsum = vector(0);
-    float msum = 0.0;
-    vector mgsum = vector(0);
+    ruga_gabor_acc acc = ruga_gabor_acc_zero();
     float cell_size = g.r * g.L;
     float qx = p[0] / cell_size, qy = p[1] / cell_size;
     float cx = floor(qx), cy = floor(qy);
@@ -331,26 +358,37 @@ float ruga_gabor2_sub(ruga_gabor_params g, point p, vector d, int sub, output ve
         int hy = ruga_hash(int(cy + j) ^ hz);
         float y = cy + j;
         if (exm2 + ey2 < 1.0)
-            ruga_gabor_cell2(g, p, d2, sub, cx - 1, y, hy, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, value, gsum, msum,
-                             mgsum);
+            ruga_gabor_cell2(g, p, d2, mode, cx - 1, y, hy, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, acc);
         if (ey2 < 1.0)
-            ruga_gabor_cell2(g, p, d2, sub, cx, y, hy, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, value, gsum, msum,
-                             mgsum);
+            ruga_gabor_cell2(g, p, d2, mode, cx, y, hy, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, acc);
         if (exp2_ + ey2 < 1.0)
-            ruga_gabor_cell2(g, p, d2, sub, cx + 1, y, hy, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, value, gsum, msum,
-                             mgsum);
+            ruga_gabor_cell2(g, p, d2, mode, cx + 1, y, hy, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, acc);
     }
-    grad = gsum * g.norm;
-    sv = msum * (g.norm * M_SQRT2);
-    sgrad = mgsum * (g.norm * M_SQRT2);
-    return value * g.norm;
+    ruga_gabor_acc_normalise(g, mode, acc);
+    return acc;
+}
+
+// The sums of `mode` in 2 or 3 dimensions.
+ruga_gabor_acc ruga_gabor_sums(ruga_gabor_params g, point p, vector d, int mode, int dims)
+{
+    if (dims == 2)
+        return ruga_gabor2_acc(g, p, d, mode);
+    return ruga_gabor3_acc(g, p, d, mode);
+}
+
+// The real noise and its gradient (the microstructure's contrast, the Gabor fold field).
+float ruga_gabor3(ruga_gabor_params g, point p, vector d, output vector grad)
+{
+    ruga_gabor_acc a = ruga_gabor3_acc(g, p, d, RUGA_GABOR_REAL);
+    grad = a.gre;
+    return a.re;
 }
 
 float ruga_gabor2(ruga_gabor_params g, point p, vector d, output vector grad)
 {
-    float sv;
-    vector sg;
-    return ruga_gabor2_sub(g, p, d, 0, grad, sv, sg);
+    ruga_gabor_acc a = ruga_gabor2_acc(g, p, d, RUGA_GABOR_REAL);
+    grad = a.gre;
+    return a.re;
 }
 
 #endif  // RUGA_NOISE_GABOR_H

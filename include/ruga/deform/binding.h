@@ -95,11 +95,15 @@ int ruga_bind_rest(point Pref, output point rest)
 }
 
 // 1 when the per-vertex strain parameters carry a tensor: strain_diag is not its default (a real one sums to at
-// least -3/2, the default to -3) and both are finite.
+// least -3/2, the default to -3), both are finite and within the parameters' documented range (|E| <= 1e6, a
+// stretch of 1400x; beyond it the area ratio would leave its own range).
+#define RUGA_STRAIN_MAX 1e6
+
 int ruga_strain_bound(vector e_diag, vector e_off)
 {
-    return e_diag[0] + e_diag[1] + e_diag[2] > 2.25 * RUGA_STRAIN_UNBOUND &&
-           isfinite(e_diag[0] + e_diag[1] + e_diag[2] + e_off[0] + e_off[1] + e_off[2]);
+    float m = max(max(max(fabs(e_diag[0]), fabs(e_diag[1])), max(fabs(e_diag[2]), fabs(e_off[0]))),
+                  max(fabs(e_off[1]), fabs(e_off[2])));
+    return e_diag[0] + e_diag[1] + e_diag[2] > 2.25 * RUGA_STRAIN_UNBOUND && m <= RUGA_STRAIN_MAX;
 }
 
 // One UV attribute name as a point or as float[2].

@@ -216,24 +216,34 @@ def jiang_rest_wavelength(h: float, r: float, eps_c):
     return jiang_wavelength(h, r, e) * (1.0 + e)
 
 
-def st_gradient_agreement(h: np.ndarray, g: np.ndarray) -> list[tuple[str, float, float]]:
+def st_gradient_agreement(h: np.ndarray, g: np.ndarray, vortex_share: float = 0.0) -> list[tuple[str, float, float]]:
     """A baked height (H, W) over st in [0, 1]^2 (row 0 at t near 1) against its baked analytic gradient
     (H, W, >= 2: d/ds, d/dt): for each axis (name, correlation with central differences, 99th-percentile error as
-    a share of the central differences' range)."""
+    a share of the central differences' range).
+
+    vortex_share > 0 sets aside, from the correlation only, the pixels where either gradient exceeds 6 times its
+    rms: a phasor field's vortices (phasor.h) have cores far below a pixel, where the exact gradient peaks and
+    central differences over two pixels cannot follow. The share set aside must stay below vortex_share (a
+    wrong gradient that is large everywhere cannot hide there); the 99th-percentile error is over all pixels."""
     n = h.shape[0]
     dhds = (h[:, 2:] - h[:, :-2]) * (n / 2.0)
     dhdt = -(h[2:, :] - h[:-2, :]) * (n / 2.0)  # rows go down, t goes up
     out = []
     for name, a, b in (("d/ds", g[:, 1:-1, 0], dhds), ("d/dt", g[1:-1, :, 1], dhdt)):
-        r = float(np.corrcoef(a.ravel(), b.ravel())[0, 1])
+        keep = np.ones(a.shape, dtype=bool)
+        if vortex_share > 0.0:
+            keep = (np.abs(a) <= 6.0 * a.std()) & (np.abs(b) <= 6.0 * b.std())
+            assert 1.0 - keep.mean() <= vortex_share, f"{name}: {1.0 - keep.mean():.2%} of pixels have outlying slopes"
+        r = float(np.corrcoef(a[keep], b[keep])[0, 1])
         out.append((name, r, float(np.percentile(np.abs(a - b), 99) / np.abs(b).max())))
     return out
 
 
-def assert_st_gradient(h: np.ndarray, g: np.ndarray, min_r: float = 0.995, max_err: float = 0.05) -> None:
+def assert_st_gradient(h: np.ndarray, g: np.ndarray, min_r: float = 0.995, max_err: float = 0.05,
+                       vortex_share: float = 0.0) -> None:
     """The checks' form of :func:`st_gradient_agreement`: print both axes, fail (AssertionError) below min_r or
     above max_err."""
-    for axis, r, err in st_gradient_agreement(h, g):
+    for axis, r, err in st_gradient_agreement(h, g, vortex_share):
         print(f"    {axis}: correlation with central differences {r:.5f}, 99th percentile error {err:.3g} of range")
         assert r > min_r and err < max_err, f"{axis}: analytic gradient off the height's ({r:.5f}, {err:.3g})"
 
@@ -327,3 +337,80 @@ def ring_crest_angles(g: np.ndarray, side: float, centre: tuple[float, float], t
             if (A * A + B * B).sum() > 0:
                 angles.append(abs(0.5 * float(np.degrees(np.arctan2(2 * (A * B).sum(), (A * A - B * B).sum())))))
     return angles
+
+
+# The phasor fold field (include/ruga/noise/phasor.h; response.h (7)).
+
+PHASOR_HARMONICS = 4
+
+
+def phasor_profile(phi, r: float, gain: float = 1.0) -> np.ndarray:
+    """The crease profile -sum_{n=1..4} r^(n-1) gain^(n^2) cos(n phi) over its unfiltered rms, written from the
+    series (each harmonic at n f, filtered by the Gaussian footprint's exp(-2 pi^2 v (n f)^2) = gain^(n^2))."""
+    phi = np.asarray(phi, dtype=np.float64)
+    n = np.arange(1, PHASOR_HARMONICS + 1)
+    c = r ** (n - 1.0)
+    p = -(c[:, None] * gain ** (n[:, None] ** 2.0) * np.cos(n[:, None] * phi.ravel()[None, :])).sum(axis=0)
+    return p.reshape(phi.shape) / np.sqrt(0.5 * (c * c).sum())
+
+
+def phasor_profile_moments(r: float, samples: int = 1 << 16) -> tuple[float, float, float]:
+    """Mean, variance and skewness of phasor_profile over a uniform phase (sampled densely)."""
+    p = phasor_profile(np.linspace(0.0, 2.0 * np.pi, samples, endpoint=False), r)
+    m, v = float(p.mean()), float(p.var())
+    return m, v, float(((p - m) ** 3).mean() / v ** 1.5)
+
+
+def crease_ratio(eps, eps_cr: float, eps_k: float, crease: float) -> np.ndarray:
+    """The profile's ratio as the folds develop: crease sqrt((eps - eps_cr) / (eps_k - eps_cr)), clamped to
+    [0, 1] inside the root and crease to [0, 0.5]."""
+    t = np.clip((np.asarray(eps, dtype=np.float64) - eps_cr) / (eps_k - eps_cr), 0.0, 1.0)
+    return min(max(crease, 0.0), 0.5) * np.sqrt(t)
+
+
+def profile_fold_rms(eps, h: float, ratio: float, r: float, samples: int = 20001) -> np.ndarray:
+    """rms height of the phasor field under the length condition: the profile's amplitude A (the first
+    harmonic's) such that mean_phi sqrt(c^2 + kappa^2 p'(phi)^2) = 1, kappa = 2 pi f A / (1 - eps_cr), by
+    Simpson's rule on `samples` points and brentq, times the profile's rms."""
+    from scipy.integrate import simpson
+
+    phi = np.linspace(0.0, np.pi, samples)
+    n = np.arange(1, PHASOR_HARMONICS + 1)[:, None]
+    dp = (n * r ** (n - 1.0) * np.sin(n * phi[None, :])).sum(axis=0)
+    rms = np.sqrt(0.5 * (r ** (2.0 * (n.ravel() - 1.0))).sum())
+
+    def F(c, k):
+        return simpson(np.sqrt(c * c + k * k * dp * dp), x=phi) / np.pi - 1.0
+
+    return _solve_amplitudes(eps, h, ratio, F, 0.0) * rms
+
+
+def dominant_frequency(h: np.ndarray) -> float:
+    """Frequency (cycles per pixel) of the power-spectrum peak along the rows (rows' spectra averaged)."""
+    hc = h - h.mean()
+    p = (np.abs(np.fft.rfft(hc, axis=1)) ** 2).mean(axis=0)
+    return float(np.fft.rfftfreq(h.shape[1])[np.argmax(p[1:]) + 1])
+
+
+def envelope_cv(h: np.ndarray, crop: float = 0.125) -> float:
+    """Coefficient of variation of the fold band's envelope: the height's 2D spectrum kept on the half plane of
+    positive frequencies along the rows (the folds' direction, so the result is the analytic signal) within
+    0.5-1.5 times the dominant frequency (dominant_frequency), transformed back; its modulus is the envelope of
+    the fundamental. std / mean over the interior (a `crop` fraction off each side, away from the wrap-around).
+    A narrow-band Gaussian field gives the Rayleigh value sqrt(4/pi - 1) = 0.523, a sinusoid 0."""
+    n0, n1 = h.shape
+    f0 = dominant_frequency(h)
+    ky = np.fft.fftfreq(n0)[:, None]
+    kx = np.fft.fftfreq(n1)[None, :]
+    kr = np.hypot(kx, ky)
+    band = (kx > 0) & (kr > 0.5 * f0) & (kr < 1.5 * f0)
+    env = np.abs(np.fft.ifft2(np.fft.fft2(h - h.mean()) * band))
+    c0, c1 = int(n0 * crop), int(n1 * crop)
+    env = env[c0:n0 - c0, c1:n1 - c1]
+    return float(env.std() / env.mean())
+
+
+def box_downsample(h: np.ndarray, n: int) -> np.ndarray:
+    """h averaged over n x n equal blocks (a box filter to n x n pixels)."""
+    b0, b1 = h.shape[0] // n, h.shape[1] // n
+    return h[:b0 * n, :b1 * n].reshape(n, b0, n, b1).mean(axis=(1, 3))

@@ -21,6 +21,7 @@
 #include "ruga/filter/footprint.h"
 #include "ruga/noise/folds.h"
 #include "ruga/noise/gabor.h"
+#include "ruga/noise/phasor.h"
 #include "ruga/shading/b2r.h"
 #include "ruga/shading/bump.h"
 #include "ruga/shaders/common.h"
@@ -31,8 +32,8 @@ void ruga_wrinkles_shade(
     float rho, float omega, string response_model, float film_thickness, float stiffness_ratio, int finite_strain,
     float region, float region_film_thickness, float region_stiffness_ratio, float region_bandwidth,
     float region_crest_length, float region2, float region2_film_thickness, float region2_stiffness_ratio,
-    float region2_bandwidth, float region2_crest_length, float crest_length, float crease,
-    float fold_localisation, float localisation_onset,
+    float region2_bandwidth, float region2_crest_length, string fold_noise, float crest_length, float crease,
+    float crease_onset, float fold_localisation, float localisation_onset,
     float compression_threshold, float full_compression, float response_gamma, float stretch_smoothing,
     float bandwidth, int impulses, int seed, string noise_space, float uv_scale, float filter_width,
     float micro_movement, float micro_speed, float frame_time, float base_roughness, float base_height,
@@ -49,6 +50,8 @@ void ruga_wrinkles_shade(
                             "");
     int response = ruga_enum("ruga_wrinkles", "response_model", response_model, "artist", "physical", "", "", "");
     int uv_space = ruga_noise_space("ruga_wrinkles", noise_space);
+    int phasor = ruga_enum("ruga_wrinkles", "fold_noise", fold_noise, "phasor", "gabor", "", "", "") ==
+                 RUGA_FOLD_NOISE_PHASOR;
 
     // Binding: the rest pose and the UV map as the host delivers them, P and rest in object space (binding.h)
     ruga_binding bind = ruga_shader_bind("ruga_wrinkles", Pref, st, pref_space, uv_source, 1, "no strain, no wrinkles");
@@ -82,7 +85,8 @@ void ruga_wrinkles_shade(
     area_ratio = d.area_ratio;
 
     // Section 2: dynamic wrinkles. Amplitude and frequency from the strain response (artist curve, or the
-    // film-on-foundation mechanics: response.h), fold fields (folds.h) faded by the footprint filter; a region
+    // film-on-foundation mechanics: response.h), fold fields (phasor.h, or folds.h's Gabor sum) faded by the
+    // footprint filter; a region
     // mask or two blend up to three physical materials (response.h).
     point q = uv_space ? point(uvp[0] * uv_scale, uvp[1] * uv_scale, 0) : bind.p_rest;
     vector dir = uv_space ? d.compression_st : d.compression_dir;
@@ -122,9 +126,13 @@ void ruga_wrinkles_shade(
             float eps_cr, hf, rf;
             ruga_region_material(k, film_thickness, stiffness_ratio, region_film_thickness, region_stiffness_ratio,
                                  region2_film_thickness, region2_stiffness_ratio, hf, rf);
-            ruga_physical_response_finite(hf, rf, d.compression, d.stretch, full_compression, stretch_smoothing,
-                                          finite_strain, f, f_grid, amp, resp, eps_cr);
-            s = ruga_fold_sharpness(d.compression, eps_cr / (1.0 - eps_cr), full_compression, crease);
+            float crease_r;
+            ruga_physical_response_fold(hf, rf, d.compression, d.stretch, full_compression, stretch_smoothing,
+                                        finite_strain, phasor ? RUGA_FOLD_FIELD_PROFILE : RUGA_FOLD_FIELD_GAUSSIAN,
+                                        crease, crease_onset, f, f_grid, amp, resp, eps_cr, crease_r);
+            // the phasor profile's crease ratio from the mechanics (response.h); the Gabor profile's sharpness
+            // grows from the critical strain to Full Compression
+            s = phasor ? crease_r : ruga_fold_sharpness(d.compression, eps_cr / (1.0 - eps_cr), full_compression, crease);
             beta = ruga_fold_localisation(max(d.compression, 0.0) / (1.0 + max(d.compression, 0.0)),
                                           localisation_onset, fold_localisation);
             amp *= ruga_fold_localised_gain(beta);
@@ -136,22 +144,30 @@ void ruga_wrinkles_shade(
             amp = clamp(rho, 0.0, 1.0) * resp;
             s = ruga_fold_sharpness(d.compression, compression_threshold, full_compression, crease);
         }
-        float gain;
+        float gain, removed = 0.0, f_removed = f;
         vector gq;
         ruga_gabor_params g;
         // the fold kernel per material: each region has its own bandwidth and crest length (artist mode: k = 0)
         float bw = ruga_region_value(k, bandwidth, region_bandwidth, region2_bandwidth);
         float crest = ruga_region_value(k, crest_length, region_crest_length, region2_crest_length);
-        float hk = ruga_fold_field_localised(amp, f, f_grid, s, beta, bw, float(impulses), seed, crest,
-                                             uv_space ? 2 : 3, q, dir, kappa, crest_dir, Dx(q), Dy(q), filter_width,
-                                             micro_movement, frame_time * micro_speed, gq, gain, g);
+        float hk;
+        if (phasor) {
+            hk = ruga_fold_field_phasor(amp, f, f_grid, s, beta, bw, float(impulses), seed, crest, uv_space ? 2 : 3, q,
+                                        dir, kappa, crest_dir, Dx(q), Dy(q), filter_width, micro_movement,
+                                        frame_time * micro_speed, gq, gain, removed, f_removed, g);
+        } else {
+            hk = ruga_fold_field_localised(amp, f, f_grid, s, beta, bw, float(impulses), seed, crest, uv_space ? 2 : 3,
+                                           q, dir, kappa, crest_dir, Dx(q), Dy(q), filter_width, micro_movement,
+                                           frame_time * micro_speed, gq, gain, g);
+            removed = max(1.0 - gain * gain, 0.0);
+        }
         h += wk * hk;
         hk2[k] = hk;
         grad_q += wk * gq;
         wrinkle_amount += wk * (amp > 0.0 ? min(resp, 1.0) : 0.0) * gain;  // 0 with rho = 0, as before
-        fk[k] = f;
+        fk[k] = f_removed;  // the slopes the filter removed are at f (Gabor), at the harmonics' mean (phasor)
         ak[k] = g.a;
-        var_k[k] = wk * wk * amp * amp * max(1.0 - gain * gain, 0.0);  // what the filter removed
+        var_k[k] = wk * wk * amp * amp * removed;  // what the filter removed
     }
     height = base_height + h;
 

@@ -414,7 +414,7 @@ def check_bump_includes_the_masks_slope(ctx):
     single-material bakes with the NumPy weights (interpolated over the triangles, scaled by 1/(w1 + w2) past 1),
     and its analytic gradient (d/ds, d/dt) matches the height's central differences where the masks vary, to
     well under the masks' own term sum_k h_k grad w_k (NumPy), which is a sizeable part of the gradient there:
-    without that term in the bump the check fails."""
+    without that term in the bump the check fails. Sinusoidal folds (crease 0), the vortices set aside."""
     mesh = read_stage(os.path.join(os.path.dirname(__file__), "plane_masks.usda"), 8).meshes[0]
     x, y = mesh.rest[:, 0], mesh.rest[:, 1]
     ss = lambda t: np.clip(t, 0, 1) ** 2 * (3 - 2 * np.clip(t, 0, 1))
@@ -453,6 +453,12 @@ def check_bump_includes_the_masks_slope(ctx):
     inner[2:-2, 2:-2] = True
     wgrad = np.abs(dst(w[1])).sum(-1) + np.abs(dst(w[2])).sum(-1)
     sel = inner & (idx >= 0) & ~near & (wgrad > 0.25 * wgrad.max())
+    # the phasor's vortices (cores far below a pixel, where the exact gradient peaks and central differences
+    # cannot follow) set aside, as rugakit.folds_ref.st_gradient_agreement does: under 1 % of the pixels
+    mag_g, mag_fd = np.linalg.norm(g, axis=-1), np.linalg.norm(fd, axis=-1)
+    vortex = (mag_g > 6.0 * np.sqrt((mag_g[sel] ** 2).mean())) | (mag_fd > 6.0 * np.sqrt((mag_fd[sel] ** 2).mean()))
+    assert (vortex & sel).sum() <= 0.01 * sel.sum(), "outlying slopes on more than 1 % of the pixels"
+    sel &= ~vortex
     rms = lambda v: float(np.sqrt((v[sel] ** 2).mean()))
     e, tm, gm = rms(g - fd), rms(term), rms(fd)
     print(f"    where the masks vary ({sel.sum()} px): rms |analytic - central differences| {e:.3g}, the masks' term "

@@ -1,10 +1,11 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""Issue #16's proofs for the physical response and the fold morphology, as numbers.
+"""Folds that read as folds: the default skin preset's physical response and phasor fold field, as numbers.
 
 The plane (scenes/compress_sweep.usda) is 0.2 m in rest length over st in [0, 1]; frame k is shortened
-along x by COMPRESS_SWEEP[k - 1]. References: the film-on-foundation formulas in rugakit.folds_ref (written
-from Chen & Hutchinson 2004, not from the shader), and measurements made here with NumPy.
+along x by COMPRESS_SWEEP[k - 1]. References: the film-on-foundation formulas and the phasor profile's length
+condition in rugakit.folds_ref (written from Chen & Hutchinson 2004 and the profile's series with SciPy, not from
+the shader), and measurements made here with NumPy (the envelope of the fold band: folds_ref.envelope_cv).
 """
 
 from __future__ import annotations
@@ -15,9 +16,10 @@ from rugakit import folds_ref as R
 from rugakit.presets import load_presets
 from rugakit.scenes import COMPRESS_SWEEP, SWEEP_SIDE
 
-P = load_presets()["skin_elbow"]["ruga_wrinkles"]
+P = load_presets()["skin"]["ruga_wrinkles"]
 H, RATIO = P["film_thickness"], P["stiffness_ratio"]
 LAM, ECR = R.wavelength(H, RATIO), R.critical_strain(RATIO)
+CREASE, CREASE_ONSET = P["crease"], 0.35  # the shader's default Crease Onset
 
 
 def _h(ctx, name):
@@ -62,7 +64,7 @@ def _skew(h):
 
 
 def check_no_folds_below_the_critical_strain(ctx):
-    assert 0.02 < ECR < 0.03, f"skin_elbow's critical shortening {ECR:.4f} is not between the sweep's 2 and 3 %"
+    assert 0.02 < ECR < 0.03, f"skin's critical shortening {ECR:.4f} is not between the sweep's 2 and 3 %"
     for k, e in enumerate(COMPRESS_SWEEP):
         h = _h(ctx, f"f{k + 1}")
         if e < ECR:
@@ -82,15 +84,23 @@ def check_wavelength_is_the_materials(ctx):
 
 
 def check_amplitude_square_root_law(ctx):
+    """The rms height against sqrt(eps/eps_cr - 1) (one-parameter least squares, R^2 >= 0.95), and against the
+    phasor profile's length condition at each frame's crease ratio (folds_ref.profile_fold_rms, SciPy) within 10 %
+    (the field's vortex blend and the local wavelength's spread are the difference)."""
     rows = []
     for k, e in _frames(ECR):
-        law = R.sqrt_law_amplitude(e, H, RATIO) / np.sqrt(2)  # rms of a sinusoid of that amplitude
-        got = _h(ctx, f"f{k}").std()
-        rows.append((e, got, float(law)))
-    print("    rms height (um) vs h sqrt(eps/eps_cr - 1)/sqrt(2): "
-          + ", ".join(f"{e:.0%}: {g * 1e6:.1f}/{w * 1e6:.1f}" for e, g, w in rows))
-    for e, g, w in rows:
-        assert abs(g / w - 1) < 0.10, f"{e:.0%}: rms {g:.4g} vs the square-root law's {w:.4g} ({g / w - 1:+.1%})"
+        r = float(R.crease_ratio(e, ECR, CREASE_ONSET, CREASE))
+        ref = float(R.profile_fold_rms([e], H, RATIO, r)[0])
+        rows.append((e, _h(ctx, f"f{k}").std(), np.sqrt(e / ECR - 1.0), ref))
+    e, got, x, ref = (np.array(v) for v in zip(*rows))
+    a = (got * x).sum() / (x * x).sum()
+    r2 = 1.0 - ((got - a * x) ** 2).sum() / ((got - got.mean()) ** 2).sum()
+    print("    rms height (um) vs the length condition's: "
+          + ", ".join(f"{ee:.0%}: {g * 1e6:.1f}/{w * 1e6:.1f}" for ee, g, w in zip(e, got, ref))
+          + f"; square-root law fit {a * 1e6:.1f} um sqrt(eps/eps_cr - 1), R^2 {r2:.4f}")
+    assert r2 >= 0.95, f"rms height off the square-root law: R^2 {r2:.3f}"
+    for ee, g, w in zip(e, got, ref):
+        assert abs(g / w - 1) < 0.10, f"{ee:.0%}: rms {g:.4g} vs the length condition's {w:.4g} ({g / w - 1:+.1%})"
 
 
 def check_folds_take_up_the_length(ctx):
@@ -105,11 +115,23 @@ def check_folds_take_up_the_length(ctx):
         assert abs(ratio - 1) < 0.10, f"{e:.0%}: arc length {ratio:.3f} of the rest length"
 
 
+def check_envelope_is_nearly_constant(ctx):
+    """The fold band's envelope (its analytic signal) at 30 %: coefficient of variation <= 0.25 with the phasor
+    field; the Gabor option of the same preset and the artist Gabor skin measured beside it (a narrow-band
+    Gaussian field's Rayleigh envelope has 0.52, so the measure must see them well above the phasor's)."""
+    cv = R.envelope_cv(_h(ctx, "f8"))
+    cv_gabor, cv_artist = R.envelope_cv(_h(ctx, "gabor8")), R.envelope_cv(_h(ctx, "artist8"))
+    print(f"    envelope coefficient of variation at 30 %: phasor {cv:.3f}, Gabor option {cv_gabor:.3f}, "
+          f"artist Gabor skin {cv_artist:.3f} (Rayleigh 0.523, sinusoid 0)")
+    assert cv <= 0.25, f"the phasor folds' envelope varies: coefficient of variation {cv:.3f}"
+    assert min(cv_gabor, cv_artist) > 0.4, f"the measure misses the Gabor sums' envelope ({cv_gabor:.3f}, {cv_artist:.3f})"
+
+
 def check_crests_coherent_along_their_length(ctx):
     base = _h(ctx, "artist8")
     px = SWEEP_SIDE / base.shape[0]
     c_art = _crest_autocorrelation(base)
-    half_art = np.argmax(c_art < 0.5) * px / (1 / 250.0)  # today's skin: omega = 250
+    half_art = np.argmax(c_art < 0.5) * px / (1 / 250.0)  # the artist skin: omega = 250
     coh_art = _coherence(base)
     for k, e in _frames(0.15):
         h = _h(ctx, f"f{k}")
@@ -118,9 +140,9 @@ def check_crests_coherent_along_their_length(ctx):
         half = np.argmax(c < 0.5) * px / LAM
         coh = _coherence(h)
         print(f"    {e:.0%}: along-crest autocorrelation at 2 wavelengths {c[lag2]:.2f}, halves at {half:.2f} "
-              f"wavelengths (today's skin: {half_art:.2f}); coherence {coh:.3f} (today's: {coh_art:.3f})")
-        assert np.all(c[:lag2 + 1] > 0.5), f"{e:.0%}: crest autocorrelation below 1/2 within 2 wavelengths"
-        assert coh >= coh_art, f"{e:.0%}: coherence {coh:.3f} below today's {coh_art:.3f}"
+              f"wavelengths (the artist Gabor skin: {half_art:.2f}); coherence {coh:.3f} (artist: {coh_art:.3f})")
+        assert np.all(c[:lag2 + 1] >= 0.5), f"{e:.0%}: crest autocorrelation below 1/2 within 2 wavelengths"
+        assert coh >= coh_art, f"{e:.0%}: coherence {coh:.3f} below the artist skin's {coh_art:.3f}"
 
 
 def check_profile_sharpens_into_creases(ctx):
@@ -132,13 +154,30 @@ def check_profile_sharpens_into_creases(ctx):
 
 
 def check_gradient_is_the_heights(ctx):
-    """height_gradient (d/ds, d/dt) against central differences of the baked height (st pixel 1/1024)."""
-    R.assert_st_gradient(_h(ctx, "f8"), ctx.images["f8.height_gradient"].astype(np.float64))
+    """height_gradient (d/ds, d/dt) against central differences of the baked height (st pixel 1/1024), the
+    phasor's vortices (under 1 % of the pixels) set aside from the correlation."""
+    R.assert_st_gradient(_h(ctx, "f8"), ctx.images["f8.height_gradient"].astype(np.float64), vortex_share=0.01)
 
 
 def check_footprint_filter(ctx):
-    """An 8 x 8 bake spans 25 mm pixels, six wavelengths: the filter fades the folds it cannot resolve."""
+    """An 8 x 8 bake spans 25 mm pixels, six wavelengths: the filter fades the folds it cannot resolve. And no
+    aliasing: a 16 px bake (12.5 mm pixels) keeps no more than 1.1 x the height variance of the 512 px bake
+    box-filtered to 16 px, while the unfiltered 16 px bake (the control) keeps far more."""
     R.assert_filter_fades(_h(ctx, "alias_filtered"), _h(ctx, "alias_unfiltered"), 0.3, H, RATIO)
+    ref = R.box_downsample(_h(ctx, "alias512"), 16).var()
+    got, raw = _h(ctx, "alias16").var(), _h(ctx, "alias16_unfiltered").var()
+    print(f"    16 px height variance {got:.3g} m^2, unfiltered {raw:.3g}; the 512 px bake box-filtered to 16 px "
+          f"{ref:.3g}")
+    assert got <= 1.1 * ref, f"16 px bake keeps {got / ref:.2f} x the box-filtered variance (aliasing)"
+    assert raw > 10 * ref, "the unfiltered control does not alias: the check cannot tell"
+    # what the filter removed is handed to the bump-to-roughness: rougher where the folds are filtered out, the
+    # base roughness exactly where nothing is
+    base = 0.45  # the shader's default Base Roughness
+    rough = ctx.images["alias16.roughness"][..., 0]
+    raw_rough = ctx.images["alias16_unfiltered.roughness"][..., 0]
+    print(f"    16 px roughness: filtered {rough.mean():.3f}, unfiltered {raw_rough.mean():.3f} (base {base})")
+    assert np.allclose(raw_rough, base, atol=1e-6), "unfiltered folds changed the roughness"
+    assert rough.min() > base + 0.05, f"the filtered-out folds' slopes did not reach the roughness ({rough.min():.3f})"
 
 
 def check_region_mask(ctx):

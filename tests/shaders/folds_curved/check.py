@@ -97,10 +97,13 @@ def _triangles(n, mesh):
 def check_no_seams_between_triangles(ctx):
     """The compression direction is constant over each triangle (P and Pref are linear there), so the fold
     field's direction changes from triangle to triangle; the kernels' phases are measured from their own
-    impulses, so the height jumps at triangle edges by the turn of the direction across the edge times the
-    kernel's reach along the crest. Measured (rugakit.folds_ref.facet_seams): < 4 % of the rms height for the
-    elbow and cheek presets on 2.1 mm faces of a field turning at radii 50-150 mm, about half as much for the
-    forehead's long crests on faces half the size (subdividing is the remedy)."""
+    impulses, so the phase jumps at triangle edges by the turn of the direction across the edge times the
+    kernel's reach along the crest. The Gabor sum turns that into a height jump scaled by its envelope, the
+    phasor into one at full contrast everywhere (and larger where the intensity is low and the phase moves
+    most, as 1 / |G|): measured (rugakit.folds_ref.facet_seams) on 2.1 mm faces of a field turning at radii
+    50-150 mm, 0.058 (phasor) and 0.028 (Gabor option) of the rms height for the elbow preset, bounded at 7 % and
+    4 %; about half as much for the forehead's long crests on faces half the size (subdividing, or binding
+    per-vertex strain, is the remedy)."""
     coarse = S.bend_rings().meshes[0].meshdata()
     fine_scene = S.bend_rings(2 * S.BEND_N)
     path = os.path.join(ctx.out_dir, "bend_rings_fine.usda")
@@ -108,7 +111,7 @@ def check_no_seams_between_triangles(ctx):
         fh.write(S.scene_text(fine_scene))
     ctx.bake("forehead96", path, ["height"], [1024, 1024], args=["--preset", "skin_forehead"])
     seams = {}
-    for name in ("bend", "cheek", "forehead48"):
+    for name in ("bend", "bend_gabor", "cheek", "forehead48"):
         h = _h(ctx, name)
         seams[name] = R.facet_seams(h, _triangles(h.shape[0], coarse))
     flat_mesh = S.plane_uniaxial_compress().meshes[0].meshdata()
@@ -116,7 +119,7 @@ def check_no_seams_between_triangles(ctx):
     seams["forehead96"] = R.facet_seams(_h(ctx, "forehead96"), _triangles(1024, fine_scene.meshes[0].meshdata()))
     print("    height jumps at face edges / rms height: " + ", ".join(f"{k} {v:.4f}" for k, v in seams.items()))
     assert abs(seams["flat"]) < 0.005, "a straight field has no face-to-face change: the measure is off"
-    for name in ("bend", "cheek"):
-        assert seams[name] < 0.04, f"{name}: seams at face edges ({seams[name]:.3f} of the rms height)"
+    for name, bound in (("bend", 0.07), ("cheek", 0.07), ("bend_gabor", 0.04)):
+        assert seams[name] < bound, f"{name}: seams at face edges ({seams[name]:.3f} of the rms height)"
     ratio = seams["forehead96"] / seams["forehead48"]
     assert 0.35 < ratio < 0.65, f"seams with faces half the size: {ratio:.2f} of the coarse mesh's (about 1/2)"

@@ -81,7 +81,8 @@ def _inside(a):
 def check_seamless_on_the_curved_field(ctx):
     """The elbow's compression varies along and across the bend: the finite-strain folds have no more jumps
     between neighbouring pixels than the small-strain ones (a sheared phase would add seams), and their analytic
-    gradient is still the height's (the omitted |grad f| term is small)."""
+    gradient is still the height's (the omitted |grad f| term is small; the phasor's vortices, under 1 % of the
+    pixels, set aside from the correlation)."""
     comp = ctx.images["on_elbow25.compression"][..., 0]
     inside = np.concatenate([c.ravel() for c in _inside(comp)])
     print(f"    elbow 25: compression inside {inside.min():.3f}-{inside.max():.3f}")
@@ -109,7 +110,10 @@ def check_seamless_on_the_curved_field(ctx):
             gs, gt = g[2:-2, sl, 0], g[2:-2, sl, 1]
             e_num.append(np.hypot(gs - dhds, gt - dhdt).ravel())
             e_den.append(np.hypot(dhds, dhdt).ravel())
-            corr.append(np.corrcoef(gt.ravel(), dhdt.ravel())[0, 1])
+            # the phasor's vortices, far below a pixel, set aside as folds_ref.st_gradient_agreement does
+            keep = (np.abs(gt) <= 6.0 * gt.std()) & (np.abs(dhdt) <= 6.0 * dhdt.std())
+            assert keep.mean() >= 0.99, f"{m}: {1 - keep.mean():.2%} of the pixels have outlying slopes"
+            corr.append(np.corrcoef(gt[keep], dhdt[keep])[0, 1])
         errs[m] = (np.median(np.concatenate(e_num)) / np.median(np.concatenate(e_den)), min(corr))
         print(f"    elbow 25, {m}: d/dt correlation {errs[m][1]:.4f}, gradient median relative error {errs[m][0]:.4f}")
     assert errs["on"][1] > 0.99, f"d/dt: analytic gradient off the height's on the curved field ({errs['on'][1]:.4f})"

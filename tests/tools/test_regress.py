@@ -36,8 +36,8 @@ def test_passes_on_committed_references(tmp_path):
 
 
 def test_perturbed_parameter_fails_with_report(tmp_path):
-    # rho 3% higher: the height, roughness and bump change beyond tolerance; the tension map must not
-    d = _copy(tmp_path, "wrinkles_plane", "rho = 0.000309")
+    # the film 3% thicker: the height, roughness and bump change beyond tolerance; the tension map must not
+    d = _copy(tmp_path, "wrinkles_plane", "film_thickness = 0.000206")
     proc = _run(d)
     assert proc.returncode == 1, proc.stdout
     assert "plane.height" in proc.stdout and "idiff" in proc.stdout
@@ -50,7 +50,7 @@ def test_perturbed_parameter_fails_with_report(tmp_path):
 
 
 def test_update_regenerates_only_failing_references(tmp_path):
-    d = _copy(tmp_path, "wrinkles_plane", "rho = 0.000309")
+    d = _copy(tmp_path, "wrinkles_plane", "film_thickness = 0.000206")
     before = {f: (d / "ref" / f).read_bytes() for f in os.listdir(d / "ref")}
     proc = _run(d, RUGA_UPDATE_REFS="1")
     assert proc.returncode == 0, proc.stdout
@@ -63,7 +63,7 @@ def test_update_regenerates_only_failing_references(tmp_path):
 def test_reference_variants(tmp_path):
     """A reference that no longer matches passes when a variant ref/NAME*.EXT beside it matches (a renderer
     update adds a variant instead of rewriting the reference), and still fails when no variant matches."""
-    d = _copy(tmp_path, "wrinkles_plane", "rho = 0.000309")
+    d = _copy(tmp_path, "wrinkles_plane", "film_thickness = 0.000206")
     assert _run(d).returncode == 1
     # the perturbed output as an accepted variant of the height reference: only that comparison changes
     out = _run(d, RUGA_UPDATE_REFS="1")

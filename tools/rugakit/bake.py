@@ -122,6 +122,15 @@ def parse_outputs(items: list[str]) -> list[tuple[str, str]]:
     return pairs
 
 
+def warn_unread(iface: Any, params: dict[str, Any], explicit: dict[str, Any]) -> None:
+    """One warning line (stderr) for each parameter set on the command line that the shader will not read with
+    the others as set (its ``read_when`` metadata; ShaderInterface.unread)."""
+    for name, why in iface.unread(params).items():
+        if name in explicit:
+            print(f"ruga: warning: {iface.name} reads {name} only when {why}: setting {name} has no effect",
+                  file=sys.stderr)
+
+
 def prepare(args: argparse.Namespace, shader: str) -> tuple[Any, dict[str, Any], Any, str]:
     """Validate everything cheap before the renderer starts: shader, parameters, scene, rest pose."""
     from .harness import ShaderInterface
@@ -133,7 +142,9 @@ def prepare(args: argparse.Namespace, shader: str) -> tuple[Any, dict[str, Any],
     params: dict[str, Any] = {}
     if args.preset:
         params.update({k: iface.coerce(k, v) for k, v in preset_params(iface.name, args.preset).items()})
-    params.update(iface.parse_params(args.param))
+    explicit = iface.parse_params(args.param)
+    params.update(explicit)
+    warn_unread(iface, params, explicit)
     scene = resolve_scene(args.scene)
     stage = read_stage(scene, args.frame)
     if "Pref" in iface.inputs and not args.allow_static_rest and args.bind != "none":

@@ -84,6 +84,20 @@ class ShaderInterface:
             params[name] = self.coerce(name, text)
         return params
 
+    def unread(self, params: dict[str, Any]) -> dict[str, str]:
+        """The parameters of ``params`` that the shader does not read with these settings, each with the condition
+        it is read under: a parameter's ``read_when`` metadata, ``"OTHER=VALUE"``, names the setting (``params``'
+        value of OTHER, else its default) that must hold for the shader to read it."""
+        unread: dict[str, str] = {}
+        for name in params:
+            cond = str(self.inputs.get(name, {}).get("metadata", {}).get("read_when", ""))
+            other, sep, want = cond.partition("=")
+            if sep and other in self.inputs:
+                have = params.get(other, self.inputs[other]["default"])
+                if str(have) != want:
+                    unread[name] = f"{other}={want}, not {have}"
+        return unread
+
     def coerce(self, name: str, value: Any) -> Any:
         """Convert ``value`` (a string from the command line, or a preset's JSON value) to the parameter's type."""
         t = self.inputs[name]["type"]
@@ -481,15 +495,20 @@ class Session(BeautyMixin):
         mat, nt = self._fresh_material("ruga_material")
         script = script_node(nt, iface.path, params, self.quiet, rest_attribute=self.rest_attribute, bind=self.bind,
                              primvars=self.primvars)
+        self._finish_material(mat, nt, script, iface)
+
+    def _finish_material(self, mat: Any, nt: Any, node: Any, iface: ShaderInterface) -> None:
+        """Complete a bake material around `node` (whose outputs bake routes): an Emission into the Cycles
+        output, the image node bake writes to as the active node; assign it and record what bake reads."""
         emission = nt.nodes.new("ShaderNodeEmission")
         emission.inputs["Strength"].default_value = 1.0
         out = nt.nodes.new("ShaderNodeOutputMaterial")
         out.target = "CYCLES"
         nt.links.new(emission.outputs["Emission"], out.inputs["Surface"])
         tex = nt.nodes.new("ShaderNodeTexImage")
-        nt.nodes.active = tex
+        nt.nodes.active = tex  # the bake target
         self._assign(mat)
-        self.material, self._script, self._emission, self._tex = mat, script, emission, tex
+        self.material, self._script, self._emission, self._tex = mat, node, emission, tex
         self._iface = iface
 
     def _assign(self, mat: Any) -> None:

@@ -19,7 +19,7 @@ import shutil
 import sys
 from typing import Any
 
-from .bake import add_common_arguments, prepare
+from .bake import add_common_arguments, prepare, warn_unread
 from .errors import RugaError
 
 
@@ -60,6 +60,8 @@ def sweep_tiles(args: argparse.Namespace) -> tuple[list[Any], list[str], int, st
     for n in (xname, yname):
         if n not in iface.inputs:
             raise RugaError(f"shader {iface.name} has no parameter '{n}' (parameters: {', '.join(iface.inputs)})")
+    axes = {xname: iface.coerce(xname, xvals[0]), yname: iface.coerce(yname, yvals[0])}
+    warn_unread(iface, dict(params, **axes), axes)
     w, h = args.res
     session = Session(threads=args.threads, quiet=not args.verbose)
     session.load_stage(stage, args.subdivision, args.subdiv_levels, args.bind, args.rest_attribute)

@@ -87,12 +87,12 @@ def test_checker_catches_mistakes(tmp_path):
     shutil.copytree(MATERIALS, out)
     skin = out / "ruga_skin.usda"
     text = skin.read_text()
-    assert "float inputs:rho = " in text
-    skin.write_text(text.replace("float inputs:rho = ", "int inputs:rho = 1 #").replace(
+    assert "float inputs:film_thickness = " in text
+    skin.write_text(text.replace("float inputs:film_thickness = ", "int inputs:film_thickness = 1 #").replace(
         'uniform token info:id = "ruga_microstructure"', 'uniform token info:id = "ruga_nosuchshader"'))
     proc = usdshade("--check", "--out", str(out))
     assert proc.returncode == 1
-    assert "Incorrect type for /ruga_skin/ruga_wrinkles.inputs:rho. Expected 'float'; got 'int'" in proc.stderr
+    assert "Incorrect type for /ruga_skin/ruga_wrinkles.inputs:film_thickness. Expected 'float'; got 'int'" in proc.stderr
     assert "Shader </ruga_skin/ruga_microstructure> has invalid shader node" in proc.stderr
 
 

@@ -2,8 +2,8 @@
 # Copyright Contributors to the Ruga Project.
 """``ruga demo``: the pictures of the method, rendered into one directory (``build/demo/`` by the preset).
 
-- ``fig1_elbow.png``: the bent elbow without Ruga, with the artist response and with the physical folds
-  (skin_elbow preset), side by side (paper Fig. 1; issue #16);
+- ``fig1_elbow.png``: the bent elbow without Ruga, with Gabor noise (the artist response) and with the default
+  phasor folds (skin preset), side by side (paper Fig. 1);
 - ``elbow_bend.gif`` and ``elbow_bend/frame_NNNN.png``: the bend as an animated sequence;
 - ``tension_sheet.png``: the tension map <stretch, compression, 0> over the animation;
 - ``sweep_rho_omega.png``: the wrinkle height over a rho x omega grid, for lookdev;
@@ -18,8 +18,10 @@
 - ``folds_curved.png``: folds on a curved compression field (scenes/bend_rings.usda), with and without the per-vertex
   strain (tools/ruga strain), and the seams a kernel that
   reaches too far along the crests makes there (docs/folds.md);
-- ``fig6_folds.png``: folds over the shortening (3-40 %), today's artist skin against the physical skin_elbow
-  preset, as shaded relief and a height profile across the folds.
+- ``fig6_folds.png``: folds over the shortening (3-40 %), the skin preset's Gabor option against its phasor folds,
+  as shaded relief and a height profile across the folds;
+- ``folds_phasor.png``: the phasor folds beside the Gabor option and Blender's Gabor Texture (its value, and its
+  phase through the same profile) on the same patch, with each one's envelope coefficient of variation.
 
 ``--quick`` halves resolutions and samples. ``--publish DIR`` also copies the README's images into DIR.
 """
@@ -83,8 +85,12 @@ def _label(img: np.ndarray, text: str) -> np.ndarray:
 
 #: Fig. 1's panels: label, wrinkles preset (None: no wrinkles). Issue #16: the artist skin preset reads as noise
 #: (short, symmetric ripples); the physical skin_elbow preset draws folds (long crests, narrow valleys).
-FIG1_PANELS = (("without: base mesh only", None), ("artist response (skin preset)", "skin"),
-               ("physical folds (skin_elbow preset)", "skin_elbow"))
+#: The Gabor option as plain anisotropic Gabor noise under the artist response (rho, omega): the look of the
+#: paper's wrinkles, shown beside the default phasor folds.
+GABOR_ARTIST = {"response_model": "artist", "fold_noise": "gabor", "bandwidth": 1.0, "crest_length": 1.0,
+                "crease": 0.0}
+FIG1_PANELS = (("without: base mesh only", None), ("Gabor noise (artist, fold_noise gabor)", GABOR_ARTIST),
+               ("phasor folds (skin preset, the default)", {}))
 
 
 def fig1(session: Any, wrinkles: Any, out: str, w: int, h: int, spp: int) -> str:
@@ -94,11 +100,12 @@ def fig1(session: Any, wrinkles: Any, out: str, w: int, h: int, spp: int) -> str
     from .sheet import contact_sheet, save_image
 
     tiles = []
-    for label, preset in FIG1_PANELS:
-        params = _wrinkle_params(wrinkles, preset or "skin")
-        if preset is None:
-            params["rho"] = 0.0
-            params["response_model"] = "artist"
+    for label, extra in FIG1_PANELS:
+        params = _wrinkle_params(wrinkles, "skin")
+        if extra is None:
+            params.update(response_model="artist", rho=0.0)
+        else:
+            params.update({k: wrinkles.coerce(k, v) for k, v in extra.items()})
         session.set_beauty([(wrinkles, params)], _material("skin"), sun_direction=ELBOW_SUN, sun_strength=3.0)
         session.look_at(ELBOW_EYE, ELBOW_TARGET, w, h)
         tmp = os.path.join(out, f".fig1_{len(tiles)}.png")
@@ -107,8 +114,8 @@ def fig1(session: Any, wrinkles: Any, out: str, w: int, h: int, spp: int) -> str
         os.unlink(tmp)
     path = os.path.join(out, "fig1_elbow.png")
     save_image(contact_sheet([t for t, _ in tiles], [lab for _, lab in tiles], len(tiles),
-                             "Elbow bent 120 degrees: the same mesh without Ruga, with the artist response and with "
-                             "the physical folds"), path)
+                             "Elbow bent 120 degrees: the same mesh without Ruga, with Gabor noise and with the "
+                             "phasor folds"), path)
     return path
 
 
@@ -460,8 +467,9 @@ def fig5_face(out: str, w: int, h: int, spp: int) -> str:
 
 
 def fig6_folds(out: str, res: int) -> str:
-    """Baked 5 cm of the compress_sweep plane at 3, 10, 20, 30, 40 % shortening: artist skin vs physical
-    skin_elbow, shaded relief (same light), and one row of the height across the folds below each."""
+    """Baked 5 cm of the compress_sweep plane at 3, 10, 20, 30, 40 % shortening: the skin preset's Gabor option
+    against its phasor folds (the default), shaded relief (same light), and one row of the height across the folds
+    below each."""
     from .harness import Session, ShaderInterface
     from .scenes import COMPRESS_SWEEP, SWEEP_SIDE
     from .sheet import contact_sheet, save_image, to_display
@@ -473,8 +481,8 @@ def fig6_folds(out: str, res: int) -> str:
     session.load_stage(read_stage(scene, 1.0))
     full = 4 * res  # bake the 0.2 m plane, show its central quarter (5 cm)
     tiles, labels = [], []
-    for preset in ("skin", "skin_elbow"):
-        session.set_shader(wr, _wrinkle_params(wr, preset))
+    for label, extra in (("Gabor option", {"fold_noise": "gabor"}), ("phasor", {})):
+        session.set_shader(wr, dict(_wrinkle_params(wr, "skin"), **extra))
         for e in (0.03, 0.1, 0.2, 0.3, 0.4):
             f = COMPRESS_SWEEP.index(e) + 1
             session.set_points(read_stage(scene, float(f)))
@@ -488,9 +496,57 @@ def fig6_folds(out: str, res: int) -> str:
             for x in range(res):
                 prof[ys[x]:, x] = 0.35
             tiles.append(to_display(np.concatenate([relief, prof], 0)[..., None], 1.0))
-            labels.append(f"{preset} {e:.0%}")
+            labels.append(f"{label} {e:.0%}")
     path = os.path.join(out, "fig6_folds.png")
-    save_image(contact_sheet(tiles, labels, 5, "5 cm under 3-40 % shortening: artist skin (top), physical skin_elbow"), path)
+    save_image(contact_sheet(tiles, labels, 5, "5 cm of skin under 3-40 % shortening: the Gabor option (top), the phasor folds"), path)
+    return path
+
+
+#: Blender's Gabor Texture with Ruga's fold kernel reach: its kernels (radius 1 in scaled space, exp(-pi d^2), the
+#: same 0.05 truncation as gabor.h) span Frequency wavelengths, and the skin preset's bandwidth 0.3 gives a radius of
+#: sqrt(-ln 0.05 / pi) / K(0.3) = 4.43 wavelengths (include/ruga/noise/gabor.h).
+BLENDER_KERNEL_FREQUENCY = 4.43
+
+
+def folds_phasor(out: str, res: int) -> str:
+    """The skin preset's phasor folds on the compress_sweep plane shortened 30 %, beside its Gabor option and
+    Blender's Gabor Texture on the same patch (its Value, and its Phase through the same crease profile), each as
+    shaded relief of the central 5 cm, labelled with the envelope coefficient of variation of the whole 0.2 m
+    bake (folds_ref.envelope_cv). Returns the image's path; prints the four numbers."""
+    from .blender_gabor import bake_gabor
+    from .folds_ref import critical_strain, crease_ratio, envelope_cv, wavelength
+    from .harness import Session, ShaderInterface
+    from .presets import load_presets
+    from .scenes import SWEEP_SIDE
+    from .sheet import contact_sheet, save_image, to_display
+    from .usdmesh import read_stage
+
+    scene = os.path.join(SCENES_DIR, "compress_sweep.usda")
+    wr = ShaderInterface.load("ruga_wrinkles")
+    skin = load_presets()["skin"]["ruga_wrinkles"]
+    full = 4 * res
+    fields = []
+    session = Session()
+    session.load_stage(read_stage(scene, 8.0))
+    for label, extra in (("Ruga phasor", {}), ("Ruga Gabor option", {"fold_noise": "gabor"})):
+        session.set_shader(wr, dict(_wrinkle_params(wr, "skin"), **extra))
+        fields.append((label, session.bake("height", full, full)[..., 0].astype(np.float64)))
+    del session
+    r = float(crease_ratio(0.3, critical_strain(skin["stiffness_ratio"]), 0.35, skin["crease"]))
+    g = bake_gabor(scene, 8.0, full, 1.0 / wavelength(skin["film_thickness"], skin["stiffness_ratio"]), ratio=r,
+                   kernel_frequency=BLENDER_KERNEL_FREQUENCY)
+    rms = fields[0][1].std()
+    fields.append(("Blender Gabor phase + profile", g["profile"] * rms))
+    fields.append(("Blender Gabor value", (g["value"] - g["value"].mean()) / g["value"].std() * rms))
+    tiles, labels = [], []
+    c0 = full // 2 - res // 2
+    for label, h in fields:
+        cv = envelope_cv(h)
+        _log(f"folds_phasor: {label}: envelope coefficient of variation {cv:.3f}")
+        tiles.append(to_display(_hillshade(h[c0:c0 + res, c0:c0 + res], SWEEP_SIDE / full)[..., None], 1.0))
+        labels.append(f"{label}: CV {cv:.2f}")
+    path = os.path.join(out, "folds_phasor.png")
+    save_image(contact_sheet(tiles, labels, 2, "Skin shortened 30 %, envelope CV"), path)
     return path
 
 
@@ -541,7 +597,8 @@ def sweep(out: str, res: int) -> str:
     path = os.path.join(out, "sweep_rho_omega.png")
     args = sweep_parser(argparse.ArgumentParser()).parse_args(
         [os.path.join(SCENES_DIR, "plane_uniaxial_compress.usda"), "--bake", "--res", str(res), str(res),
-         "--x", "rho=0.0001,0.0003,0.0006,0.001", "--y", "omega=100,250,500", "-o", path])
+         "--x", "rho=0.0001,0.0003,0.0006,0.001", "--y", "omega=100,250,500", "--param", "response_model=artist",
+         "-o", path])
     sweep_run(args)
     return path
 
@@ -599,6 +656,8 @@ def run(args: argparse.Namespace) -> int:
     written.append(sweep(out, 160 // k))
     _log("Fig. 6: folds over the shortening")
     written.append(fig6_folds(out, 192 // k))
+    _log("phasor folds against Gabor sums")
+    written.append(folds_phasor(out, 256 // k))
     _log("folds on a curved compression field")
     written.append(folds_curved(out, 512 // k))
     if os.path.exists(FACE):

@@ -322,8 +322,11 @@ def spectral_peak_wavelength(p: np.ndarray, dx: float) -> float:
 def ring_crest_angles(g: np.ndarray, side: float, centre: tuple[float, float], tiles: int = 8) -> list[float]:
     """Per tile of a tiles x tiles grid over a square bake of a plane `side` across (centred on the origin, row 0 at
     the top), the angle (degrees) between the crests and the rings about `centre`: of the structure tensor of the
-    height's gradient g (n, n, 2) in the radial / tangential frame. Tiles without gradient are left out."""
-    n = g.shape[0]
+    height's gradient g (n, n, 2) in the radial / tangential frame, or of several realisations' (k, n, n, 2) pooled
+    (a phasor field's dislocations tilt one realisation's tile by a few degrees). Tiles without gradient are left
+    out."""
+    g = g[None] if g.ndim == 3 else g
+    n = g.shape[1]
     c = (np.arange(n) + 0.5) / n
     x, y = np.meshgrid((c - 0.5) * side - centre[0], (0.5 - c) * side - centre[1])
     r = np.hypot(x, y)
@@ -332,7 +335,7 @@ def ring_crest_angles(g: np.ndarray, side: float, centre: tuple[float, float], t
     angles = []
     for i in range(tiles):
         for j in range(tiles):
-            sl = (slice(i * n // tiles, (i + 1) * n // tiles), slice(j * n // tiles, (j + 1) * n // tiles))
+            sl = (slice(None), slice(i * n // tiles, (i + 1) * n // tiles), slice(j * n // tiles, (j + 1) * n // tiles))
             A, B = a[sl], b[sl]
             if (A * A + B * B).sum() > 0:
                 angles.append(abs(0.5 * float(np.degrees(np.arctan2(2 * (A * B).sum(), (A * A - B * B).sum())))))

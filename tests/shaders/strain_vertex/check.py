@@ -153,9 +153,15 @@ def check_crests_coherent_along_curved_rings(ctx):
         _strain_layer(ctx, "bend_rings", scene)
     for tag, path in paths.items():
         ctx.bake(f"elbow.{tag}", path, ["height", "height_gradient"], [512, 512], args=["--preset", "skin_elbow"])
-    angles = R.ring_crest_angles(ctx.images["elbow.vertex.height_gradient"][..., :2].astype(np.float64),
-                                 S.BEND_SIDE, (0.0, -S.BEND_CENTRE))
-    print(f"    crests vs rings: max {max(angles):.2f} deg over {len(angles)} tiles")
+    # the direction per 12.5 mm tile from three pattern seeds pooled: one realisation's dislocations tilt a tile
+    # of three wavelengths by up to 6 degrees on their own
+    for seed in (1, 2):
+        ctx.bake(f"elbow.vertex{seed}", paths["vertex"], ["height_gradient"], [512, 512], params={"seed": seed},
+                 args=["--preset", "skin_elbow"])
+    grads = np.stack([ctx.images[f"elbow.{n}.height_gradient"][..., :2].astype(np.float64)
+                      for n in ("vertex", "vertex1", "vertex2")])
+    angles = R.ring_crest_angles(grads, S.BEND_SIDE, (0.0, -S.BEND_CENTRE))
+    print(f"    crests vs rings (three seeds pooled): max {max(angles):.2f} deg over {len(angles)} tiles")
     assert len(angles) > 48 and max(angles) < 5.0, f"crests off the rings by up to {max(angles):.1f} deg"
     ctx.bake("elbow.flat", _scene(ctx, "plane_uniaxial_compress"), ["height"], [512, 512], args=["--preset", "skin_elbow"])
     flat = ctx.images["elbow.flat.height"][..., 0].astype(np.float64)

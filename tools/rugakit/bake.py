@@ -43,6 +43,9 @@ def add_common_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rest-attribute", metavar="NAME",
                    help="store the rest pose under this attribute name (default: the USD primvar's own name: "
                         "Pref, __Pref, pref or rest_position)")
+    p.add_argument("--no-param-check", action="store_true",
+                   help="pass --param values that the parameters' metadata forbids (an option not listed, a number "
+                        "outside min/max) to the shader as they are, to try its own guards")
     p.add_argument("--verbose", action="store_true", help="show the renderer's own messages")
 
 
@@ -142,7 +145,7 @@ def prepare(args: argparse.Namespace, shader: str) -> tuple[Any, dict[str, Any],
     params: dict[str, Any] = {}
     if args.preset:
         params.update({k: iface.coerce(k, v) for k, v in preset_params(iface.name, args.preset).items()})
-    explicit = iface.parse_params(args.param)
+    explicit = iface.parse_params(args.param, check=not args.no_param_check)
     params.update(explicit)
     warn_unread(iface, params, explicit)
     scene = resolve_scene(args.scene)
@@ -156,6 +159,8 @@ def prepare(args: argparse.Namespace, shader: str) -> tuple[Any, dict[str, Any],
                 )
     for note in stage.notes:
         print(f"ruga: note: {note}", file=sys.stderr)
+    if stage.rest_frame and "Pref" in iface.inputs:
+        print(f"ruga: warning: {stage.rest_frame}", file=sys.stderr)
     return iface, params, stage, scene
 
 

@@ -21,6 +21,7 @@ from .errors import RugaError
 COMMANDS: dict[str, tuple[str, str]] = {
     "oslc": ("oslc", "compile an OSL shader (oslc-compatible; uses a real oslc's options)"),
     "info": ("info", "print a compiled shader's parameters, outputs and metadata"),
+    "presets": ("presets", "list the material presets (mode, summary); one in full with its values"),
     "bake": ("bake", "evaluate a shader over the UV space of a USD scene into float EXRs"),
     "render": ("render", "render a USD scene's camera: a shader output as data, or a beauty image"),
     "b2r": ("b2r", "bake a height map's slope moments into a mip-mapped texture (bump-to-roughness)"),

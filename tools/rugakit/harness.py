@@ -70,8 +70,9 @@ class ShaderInterface:
                 f"; or '{COVERAGE}' for the UV chart mask)"
             )
 
-    def parse_params(self, items: Iterable[str]) -> dict[str, Any]:
-        """Parse ``NAME=VALUE`` strings against the shader's parameter types."""
+    def parse_params(self, items: Iterable[str], check: bool = True) -> dict[str, Any]:
+        """Parse ``NAME=VALUE`` strings against the shader's parameter types; with ``check``, refuse what the
+        metadata forbids (check_value)."""
         params: dict[str, Any] = {}
         for item in items:
             name, sep, text = item.partition("=")
@@ -82,7 +83,23 @@ class ShaderInterface:
                 valid = ", ".join(n for n in self.inputs if n not in ("Pref", "st"))
                 raise RugaError(f"shader {self.name} has no parameter '{name}' (parameters: {valid})")
             params[name] = self.coerce(name, text)
+            if check:
+                self.check_value(name, params[name], f"--param {item}")
         return params
+
+    def check_value(self, name: str, value: Any, where: str) -> None:
+        """Refuse a value the parameter's metadata forbids (RugaError naming ``where``): a popup's ``options`` list
+        and a number's ``min`` / ``max``, componentwise for the triples. The sliders' soft ranges are only hints."""
+        meta = self.inputs[name].get("metadata", {})
+        options = str(meta.get("options", ""))
+        if options and self.inputs[name]["type"] == "string" and value not in options.split("|"):
+            raise RugaError(f"{where}: parameter {name} is one of {options.replace('|', ', ')}")
+        lo, hi = meta.get("min"), meta.get("max")
+        for v in value if isinstance(value, tuple) else (value,):
+            if isinstance(v, (int, float)) and not isinstance(v, bool) and (
+                    v != v or (lo is not None and v < lo) or (hi is not None and v > hi)):
+                bounds = f"[{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}]"
+                raise RugaError(f"{where}: parameter {name} must lie in {bounds} (its min and max)")
 
     def unread(self, params: dict[str, Any]) -> dict[str, str]:
         """The parameters of ``params`` that the shader does not read with these settings, each with the condition

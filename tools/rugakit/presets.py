@@ -34,3 +34,61 @@ def preset_params(shader: str, preset: str, path: str = PRESETS_FILE) -> dict[st
     if preset not in presets:
         raise RugaError(f"unknown preset '{preset}' (presets: {', '.join(sorted(presets))})")
     return dict(presets[preset].get(shader, {}))
+
+
+def _first_sentence(text: str) -> str:
+    """The description's first sentence (up to the first '. ' or ': '), for the one-line listing."""
+    for sep in (". ", ": "):
+        if sep in text:
+            text = text.split(sep, 1)[0]
+    return text.rstrip(".")
+
+
+def _mode(iface: Any, values: dict[str, Any]) -> str:
+    """How ruga_wrinkles draws with these values: its response model and fold noise (defaults where unset)."""
+    get = lambda k: values.get(k, iface.inputs[k]["default"]) if k in iface.inputs else None  # noqa: E731
+    return f"{get('response_model')}, {get('fold_noise')} folds"
+
+
+def describe(name: str, preset: dict[str, Any], ifaces: dict[str, Any], full: bool) -> list[str]:
+    """The listing of one preset: name, mode and first sentence; with ``full`` its values per shader, the values
+    its mode ignores (there should be none) and the parameters that mode does not read."""
+    wr = ifaces.get("ruga_wrinkles")
+    mode = _mode(wr, preset.get("ruga_wrinkles", {})) if wr else ""
+    lines = [f"{name:<14} {mode:<24} {_first_sentence(str(preset.get('description', '')))}"]
+    if not full:
+        return lines
+    for shader, values in preset.items():
+        if shader not in ifaces or not isinstance(values, dict):
+            continue
+        iface = ifaces[shader]
+        lines.append(f"  {shader}:")
+        lines += [f"    {k} = {json.dumps(v)}" for k, v in values.items()]
+        ignored = iface.unread(values)
+        if ignored:
+            lines.append("    ignored in this mode: " + ", ".join(f"{k} ({why})" for k, why in ignored.items()))
+        idle = sorted(iface.unread({k: p["default"] for k, p in iface.inputs.items()} | values))
+        if idle:
+            lines.append("    not read in this mode: " + ", ".join(idle))
+    return lines
+
+
+def build_parser(p: Any) -> Any:
+    p.description = "list the material presets: each one's mode and summary; with NAME, its values and what its mode does not read."
+    p.add_argument("name", nargs="?", help="one preset to show in full (default: list them all)")
+    return p
+
+
+def run(args: Any) -> int:
+    from .harness import ShaderInterface
+    from .paths import available_shaders
+
+    presets = load_presets()
+    if args.name and args.name not in presets:
+        raise RugaError(f"unknown preset '{args.name}' (presets: {', '.join(sorted(presets))})")
+    ifaces = {s: ShaderInterface.load(s) for s in ("ruga_wrinkles", "ruga_microstructure") if s in available_shaders()}
+    for name in [args.name] if args.name else presets:
+        print("\n".join(describe(name, presets[name], ifaces, bool(args.name))))
+    if not args.name:
+        print("\n`tools/ruga presets NAME` shows one in full; `--preset NAME` applies it to bake, render and sweep.")
+    return 0

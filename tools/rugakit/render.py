@@ -93,6 +93,8 @@ def run_beauty(args: argparse.Namespace) -> int:
             k, _, v = item.partition("=")
             if k in micro.inputs:
                 mparams[k] = micro.coerce(k, v)
+                if not args.no_param_check:
+                    micro.check_value(k, mparams[k], f"--param {item}")
         layers.append((micro, mparams))
     material = dict(load_presets().get(args.preset or "skin", {}).get("material", {}))
     for item in args.material:

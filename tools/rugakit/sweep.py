@@ -60,6 +60,10 @@ def sweep_tiles(args: argparse.Namespace) -> tuple[list[Any], list[str], int, st
     for n in (xname, yname):
         if n not in iface.inputs:
             raise RugaError(f"shader {iface.name} has no parameter '{n}' (parameters: {', '.join(iface.inputs)})")
+    for flag, n, vals in (("--x", xname, xvals), ("--y", yname, yvals)):
+        for v in vals:
+            if not args.no_param_check:
+                iface.check_value(n, iface.coerce(n, v), f"{flag} {n}={v}")
     axes = {xname: iface.coerce(xname, xvals[0]), yname: iface.coerce(yname, yvals[0])}
     warn_unread(iface, dict(params, **axes), axes)
     w, h = args.res

@@ -116,6 +116,7 @@ class StageData:
     camera: dict[str, Any] | None  # first UsdGeomCamera: path, transform (4x4, row vectors), lens, clipping
     notes: list[str] = field(default_factory=list)
     frame: float | None = None  # time code read; None = no time range: earliest sample / default value
+    rest_frame: str | None = None  # set when every mesh is at its rest pose (up to a rigid motion): the warning
 
 
 def _pxr() -> tuple[Any, Any, Any]:
@@ -375,7 +376,7 @@ def read_stage(path: str, frame: float | None = None) -> StageData:
     ]
     if not meshes:
         raise RugaError(f"{path}: no UsdGeomMesh prims on the stage")
-    return StageData(
+    data = StageData(
         path=path,
         meshes=meshes,
         meters_per_unit=float(UsdGeom.GetStageMetersPerUnit(stage)),
@@ -385,6 +386,49 @@ def read_stage(path: str, frame: float | None = None) -> StageData:
         notes=notes,
         frame=None if time.IsEarliestTime() or time.IsDefault() else float(time.GetValue()),
     )
+    data.rest_frame = _rest_frame_warning(stage, data)
+    return data
+
+
+#: a mesh is at its rest pose when no point is further than this share of its size from the rest pose rigidly
+#: moved onto it
+REST_TOLERANCE = 1e-6
+
+
+def _rigid_residual(rest: np.ndarray, points: np.ndarray) -> float:
+    """Largest distance between `points` and `rest` moved onto them by the best rigid motion (Kabsch), over the
+    rest pose's size: 0 for a mesh that is only moved, rotated or not animated at all."""
+    if points.shape != rest.shape or not len(rest):
+        return math.inf
+    a, b = rest - rest.mean(0), points - points.mean(0)
+    u, _, vt = np.linalg.svd(a.T @ b)
+    d = np.sign(np.linalg.det(u @ vt)) or 1.0
+    rot = u @ np.diag([1.0, 1.0, d]) @ vt
+    size = max(float(np.ptp(rest, axis=0).max()), 1e-30)
+    return float(np.abs(a @ rot - b).max()) / size
+
+
+def _rest_frame_warning(stage: Any, data: StageData) -> str | None:
+    """When every mesh is at its rest pose at the frame read (and none carries per-vertex strain), the warning
+    that nothing will fold, naming the time samples at which the meshes do deform."""
+    if any(md.strain for md in data.meshes) or any(_rigid_residual(md.rest, md.points) > REST_TOLERANCE
+                                                    for md in data.meshes):
+        return None
+    Usd, UsdGeom, _ = _pxr()
+    deforming: set[float] = set()
+    for md in data.meshes:
+        attr = UsdGeom.Mesh(stage.GetPrimAtPath(md.path)).GetPointsAttr()
+        for t in attr.GetTimeSamples():
+            pts = np.asarray(attr.Get(Usd.TimeCode(t)), dtype=np.float64)
+            if _rigid_residual(md.rest, pts) > REST_TOLERANCE:
+                deforming.add(float(t))
+    at = "the start" if data.frame is None else f"frame {_fmt_time(data.frame)}"
+    if not deforming:
+        return f"{at} is the rest pose and no mesh deforms at any time sample: nothing will fold"
+    frames = sorted(deforming)
+    span = _fmt_time(frames[0]) if len(frames) == 1 else f"{_fmt_time(frames[0])}-{_fmt_time(frames[-1])}"
+    return f"{at} is the rest pose (every mesh matches its rest pose up to a rigid motion): nothing will fold; " \
+           f"the meshes deform at frames {span} (--frame)"
 
 
 def overlay_layer(path: str, scene: str, key: str, record: dict[str, Any], comment: str) -> Any:

@@ -120,7 +120,8 @@ def check_extreme_ratios(ctx):
 
 def check_unknown_enum_values_are_rejected(ctx):
     """A misspelt enum value is an error naming the shader, the parameter and the options (ruga/util/enum.h),
-    and the first option is used: the outputs equal the default's. For both shaders, one enum each."""
+    and the first option is used: the outputs equal the default's. For both shaders, one enum each; past the
+    CLI's own check (--no-param-check), as a host that does not enforce the options would pass it."""
     for shader, param, options, output in (
             ("ruga_wrinkles", "strain_model", '"intrinsic", "paper"', "compression"),
             ("ruga_wrinkles", "uv_source", '"auto", "st", "primvar", "uv"', "compression"),
@@ -129,7 +130,7 @@ def check_unknown_enum_values_are_rejected(ctx):
         ctx.bake(good, "plane_uniaxial_compress", [output], res=[16, 16], shader=shader)
         bad = f"{shader}_{param}_bogus"
         proc = ctx.bake(bad, "plane_uniaxial_compress", [output], res=[16, 16], shader=shader,
-                        params={param: "Bogus"}, args=["--verbose"])
+                        params={param: "Bogus"}, args=["--verbose", "--no-param-check"])
         text = proc.stdout + proc.stderr
         want = f'{shader}: {param} "Bogus" is not one of {options} (using "{options.split(",")[0].strip(chr(34))}")'
         assert want in text, f"no error '{want}' in the renderer's log:\n{text[-1500:]}"

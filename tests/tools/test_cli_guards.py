@@ -1,0 +1,89 @@
+# SPDX-License-Identifier: BSD-3-Clause
+# Copyright Contributors to the Ruga Project.
+"""What the CLI says before anything renders: values the parameters' metadata forbids are refused (one line, a
+non-zero exit, nothing written), a parameter the chosen mode does not read is named once, a rest-pose frame is
+called out with the frames that deform, and ``ruga presets`` lists every preset's mode."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import pytest
+
+from clihelp import REPO, SCENES, ruga
+
+PLANE = os.path.join(SCENES, "plane_uniaxial_compress.usda")
+ELBOW = os.path.join(SCENES, "elbow.usda")
+
+
+def _bake(tmp_path, *args, scene=PLANE):
+    out = tmp_path / "h.exr"
+    return ruga("bake", scene, "--shader", "ruga_wrinkles", "--res", "8", *args, "-o", f"height={out}"), out
+
+
+@pytest.mark.parametrize("param, words", [
+    ("response_model=physcal", ("response_model=physcal", "physical, artist")),
+    ("rho=-1", ("rho=-1", "[0, 1]")),
+    ("omega=1e9", ("omega=1e9", "100000")),
+    ("bandwidth=nan", ("bandwidth=nan", "min and max")),
+    ("fold_noise=perlin", ("fold_noise=perlin", "phasor, gabor")),
+])
+def test_metadata_is_enforced(tmp_path, param, words):
+    proc, out = _bake(tmp_path, "--param", param)
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert proc.returncode == 1 and len(lines) == 1, proc.stderr
+    assert all(w in lines[0] for w in words), lines[0]
+    assert not out.exists() and os.listdir(tmp_path) == []
+
+
+def test_no_param_check_passes_the_value_to_the_shader(tmp_path):
+    proc, out = _bake(tmp_path, "--param", "response_model=physcal", "--no-param-check")
+    assert proc.returncode == 0 and out.exists(), proc.stderr
+
+
+def test_sweep_axes_are_checked(tmp_path):
+    out = tmp_path / "s.png"
+    proc = ruga("sweep", PLANE, "--x", "rho=0.0003,-2", "--y", "omega=100,250", "--bake", "-o", str(out))
+    assert proc.returncode == 1 and "--x rho=-2" in proc.stderr, proc.stderr
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_parameter_the_mode_does_not_read_is_named(tmp_path):
+    proc, _ = _bake(tmp_path, "--param", "rho=0.001")
+    assert proc.returncode == 0
+    assert proc.stderr.count("reads rho only when response_model=artist, not physical") == 1, proc.stderr
+    proc, _ = _bake(tmp_path, "--param", "rho=0.001", "--param", "response_model=artist")
+    assert "has no effect" not in proc.stderr, proc.stderr
+
+
+def test_the_rest_frame_is_called_out(tmp_path):
+    proc, out = _bake(tmp_path, scene=ELBOW)  # the start, frame 1, is the rest pose
+    assert proc.returncode == 0 and out.exists()
+    assert "frame 1 is the rest pose" in proc.stderr and "deform at frames 2-25 (--frame)" in proc.stderr, proc.stderr
+    proc, _ = _bake(tmp_path, "--frame", "12", "--force", scene=ELBOW)
+    assert "rest pose" not in proc.stderr, proc.stderr
+    proc, _ = _bake(tmp_path, "--force", scene=os.path.join(SCENES, "plane_rigid.usda"))  # moved, not deformed
+    assert "is the rest pose" in proc.stderr, proc.stderr
+
+
+def test_presets_lists_every_preset_with_its_mode():
+    with open(os.path.join(REPO, "shaders", "presets.json"), encoding="utf-8") as fh:
+        presets = json.load(fh)["presets"]
+    proc = ruga("presets")
+    assert proc.returncode == 0, proc.stderr
+    rows = {ln.split()[0]: ln for ln in proc.stdout.splitlines() if ln and not ln.startswith(("`", " "))}
+    assert set(rows) == set(presets)
+    for name, p in presets.items():
+        w = p["ruga_wrinkles"]
+        assert f"{w.get('response_model', 'physical')}, {w.get('fold_noise', 'phasor')} folds" in rows[name], rows[name]
+
+
+def test_presets_name_shows_values_and_what_the_mode_does_not_read():
+    proc = ruga("presets", "skin")
+    assert proc.returncode == 0, proc.stderr
+    assert 'film_thickness = 0.0002' in proc.stdout and "ignored in this mode" not in proc.stdout
+    idle = next(ln for ln in proc.stdout.splitlines() if "not read in this mode" in ln)
+    assert all(k in idle for k in ("rho", "omega", "response_gamma", "compression_threshold"))
+    proc = ruga("presets", "skinn")
+    assert proc.returncode == 1 and "unknown preset 'skinn'" in proc.stderr

@@ -398,8 +398,8 @@ REST_TOLERANCE = 1e-6
 def _rigid_residual(rest: np.ndarray, points: np.ndarray) -> float:
     """Largest distance between `points` and `rest` moved onto them by the best rigid motion (Kabsch), over the
     rest pose's size: 0 for a mesh that is only moved, rotated or not animated at all."""
-    if points.shape != rest.shape or not len(rest):
-        return math.inf
+    if points.shape != rest.shape or not len(rest) or not (np.isfinite(points).all() and np.isfinite(rest).all()):
+        return math.inf  # not comparable: no claim that the frame is the rest pose
     a, b = rest - rest.mean(0), points - points.mean(0)
     u, _, vt = np.linalg.svd(a.T @ b)
     d = np.sign(np.linalg.det(u @ vt)) or 1.0

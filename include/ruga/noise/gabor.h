@@ -174,6 +174,9 @@ struct ruga_gabor_acc {
     vector hgre;
     float him;     // PHASOR_HALF: the half-carrier sin sum
     vector hgim;
+    // While the traversal runs, each gradient is held as the sum of its x terms (in g*) and of its d terms'
+    // coefficients (here), d and 1/L^2 being the same for every impulse; ruga_gabor_acc_normalise combines them.
+    float dre, dim, dhre, dhim;
 };
 
 ruga_gabor_acc ruga_gabor_acc_zero()
@@ -181,14 +184,17 @@ ruga_gabor_acc ruga_gabor_acc_zero()
     ruga_gabor_acc a;
     a.re = 0.0; a.gre = vector(0); a.im = 0.0; a.gim = vector(0);
     a.hre = 0.0; a.hgre = vector(0); a.him = 0.0; a.hgim = vector(0);
+    a.dre = 0.0; a.dim = 0.0; a.dhre = 0.0; a.dhim = 0.0;
     return a;
 }
 
 // One impulse of the fold kernels: weight w = 2 u(hw) - 1, envelope exp(k Q) (1 - Q/r^2)^2 at the elongated
 // squared distance Q, carrier exp(i 2 pi f xd); accumulates what `mode` asks for (above) and the gradients
-// (gq = grad Q / 2 = iL2 x + (1 - iL2) xd d; d = grad xd, the carrier's direction). The half-angle modes take one
-// sincos of the half angle and the full angle from it (cos = 2 ch^2 - 1, sin = 2 sh ch).
-void ruga_gabor_accumulate(int hw, float Q, float xd, vector gq, vector d, float k, float rinv2, float w2pi, int mode,
+// (grad Q / 2 = iL2 x + oL2 xd d, oL2 = 1 - iL2; d = grad xd, the carrier's direction): a kernel term a e(Q) c(xd)
+// has the gradient a (e' c) (iL2 x + oL2 xd d) + a e c' d, kept as the vector sum of a e' c x and the scalar sum
+// of a (oL2 e' c xd + e c') (ruga_gabor_acc). The half-angle modes take one sincos of the half angle and the full
+// one from it (cos = 2 ch^2 - 1, sin = 2 sh ch).
+void ruga_gabor_accumulate(int hw, float Q, float xd, vector x, float oL2, float k, float rinv2, float w2pi, int mode,
                            output ruga_gabor_acc acc)
 {
     float w = 2.0 * ruga_hash_to_unit(hw) - 1.0;
@@ -204,22 +210,29 @@ void ruga_gabor_accumulate(int hw, float Q, float xd, vector gq, vector d, float
         sincos(0.5 * ph, sh, ch);
         c = 2.0 * ch * ch - 1.0;
         sn = 2.0 * sh * ch;
+        float oxd = oL2 * xd;
         if (mode == RUGA_GABOR_PHASOR_HALF || w < 0.0) {
             acc.hre += e * ch;
-            acc.hgre += (ede * ch) * gq - (e * 0.5 * w2pi * sh) * d;
+            acc.hgre += (ede * ch) * x;
+            acc.dhre += (ede * ch) * oxd - (e * 0.5 * w2pi) * sh;
         }
         if (mode == RUGA_GABOR_PHASOR_HALF) {
             acc.him += e * sh;
-            acc.hgim += (ede * sh) * gq + (e * 0.5 * w2pi * ch) * d;
+            acc.hgim += (ede * sh) * x;
+            acc.dhim += (ede * sh) * oxd + (e * 0.5 * w2pi) * ch;
         }
     } else {
         sincos(ph, sn, c);
     }
+    float edc = ede * c, ew2 = e * w2pi;
     acc.re += e * c;
-    acc.gre += (ede * c) * gq - (e * w2pi * sn) * d;
+    acc.gre += edc * x;
+    acc.dre += edc * oL2 * xd - ew2 * sn;
     if (mode >= RUGA_GABOR_PHASOR) {
+        float eds = ede * sn;
         acc.im += e * sn;
-        acc.gim += (ede * sn) * gq + (e * w2pi * c) * d;
+        acc.gim += eds * x;
+        acc.dim += eds * oL2 * xd + ew2 * c;
     }
 }
 
@@ -250,14 +263,20 @@ void ruga_gabor_cell3(ruga_gabor_params g, point p, vector d, int mode, float cx
         float Q = xd * xd + (x2 - xd * xd) * iL2;  // elongated: Q = x2 when L = 1
         if (Q >= r2)
             continue;
-        ruga_gabor_accumulate(ruga_hash(h), Q, xd, iL2 * x + oL2 * xd * d, d, k, rinv2, w2pi, mode, acc);
+        ruga_gabor_accumulate(ruga_hash(h), Q, xd, x, oL2, k, rinv2, w2pi, mode, acc);
     }
 }
 
-// Scales every sum of a traversal to unit variance: g.norm for the carriers (the sin sums have the cos sums'
-// variance: sin^2 also averages to 1/2), sqrt(2) g.norm for SUB's half of the kernels (see "The subharmonic").
-void ruga_gabor_acc_normalise(ruga_gabor_params g, int mode, output ruga_gabor_acc acc)
+// Completes the gradients (x terms over L^2 plus the d terms) and scales every sum of a traversal to unit
+// variance: g.norm for the carriers (the sin sums have the cos sums' variance: sin^2 also averages to 1/2),
+// sqrt(2) g.norm for SUB's half of the kernels (see "The subharmonic").
+void ruga_gabor_acc_normalise(ruga_gabor_params g, int mode, vector d, output ruga_gabor_acc acc)
 {
+    float iL2 = 1.0 / (g.L * g.L);
+    acc.gre = iL2 * acc.gre + acc.dre * d;
+    acc.gim = iL2 * acc.gim + acc.dim * d;
+    acc.hgre = iL2 * acc.hgre + acc.dhre * d;
+    acc.hgim = iL2 * acc.hgim + acc.dhim * d;
     float hn = mode == RUGA_GABOR_SUB ? g.norm * M_SQRT2 : g.norm;
     acc.re *= g.norm; acc.gre *= g.norm; acc.im *= g.norm; acc.gim *= g.norm;
     acc.hre *= hn; acc.hgre *= hn; acc.him *= hn; acc.hgim *= hn;
@@ -304,7 +323,7 @@ ruga_gabor_acc ruga_gabor3_acc(ruga_gabor_params g, point p, vector d, int mode)
                 ruga_gabor_cell3(g, p, d, mode, cx + 1, y, z, hyz, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, acc);
         }
     }
-    ruga_gabor_acc_normalise(g, mode, acc);
+    ruga_gabor_acc_normalise(g, mode, d, acc);
     return acc;
 }
 
@@ -329,8 +348,7 @@ void ruga_gabor_cell2(ruga_gabor_params g, point p, vector d2, int mode, float c
         float Q = xd * xd + (x2 - xd * xd) * iL2;
         if (Q >= r2)
             continue;
-        ruga_gabor_accumulate(ruga_hash(h), Q, xd, iL2 * vector(xx, xy, 0) + oL2 * xd * d2, d2, k, rinv2, w2pi, mode,
-                              acc);
+        ruga_gabor_accumulate(ruga_hash(h), Q, xd, vector(xx, xy, 0), oL2, k, rinv2, w2pi, mode, acc);
     }
 }
 
@@ -364,7 +382,7 @@ ruga_gabor_acc ruga_gabor2_acc(ruga_gabor_params g, point p, vector d, int mode)
         if (exp2_ + ey2 < 1.0)
             ruga_gabor_cell2(g, p, d2, mode, cx + 1, y, hy, cell_size, R2, r2, iL2, oL2, k, rinv2, w2pi, acc);
     }
-    ruga_gabor_acc_normalise(g, mode, acc);
+    ruga_gabor_acc_normalise(g, mode, d2, acc);
     return acc;
 }
 

@@ -64,7 +64,7 @@ def check_unknown_strings_are_rejected(ctx):
                                 ("noise_space", "object", ('"rest"', '"uv"'))):
         name = f"bad_{param}"
         proc = ctx.bake(name, "plane_rest", ["cells"], res=[16, 16], params=dict(SCALE, **{param: value}),
-                        args=["--verbose"])
+                        args=["--verbose", "--no-param-check"])  # the shader's own guard, past the CLI's
         log = proc.stdout + proc.stderr
         line = next((ln for ln in log.splitlines() if f'"{value}"' in ln), "")
         assert param in line and all(v in line for v in valid), f"no error naming {param} and its values: {line!r}"

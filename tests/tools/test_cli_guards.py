@@ -85,5 +85,10 @@ def test_presets_name_shows_values_and_what_the_mode_does_not_read():
     assert 'film_thickness = 0.0002' in proc.stdout and "ignored in this mode" not in proc.stdout
     idle = next(ln for ln in proc.stdout.splitlines() if "not read in this mode" in ln)
     assert all(k in idle for k in ("rho", "omega", "response_gamma", "compression_threshold"))
+    with open(os.path.join(REPO, "shaders", "presets.json"), encoding="utf-8") as fh:
+        names = json.load(fh)["presets"]
+    for name in names:  # no preset carries a value its mode ignores
+        out = ruga("presets", name).stdout
+        assert "ignored in this mode" not in out, out
     proc = ruga("presets", "skinn")
     assert proc.returncode == 1 and "unknown preset 'skinn'" in proc.stderr

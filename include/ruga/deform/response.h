@@ -95,8 +95,10 @@ float ruga_fold_finite_strain_factor(float eps_c)
     return cbrt(1.0 + 5.0 * e * (1.0 + e) / 32.0);
 }
 
-#define RUGA_RESPONSE_ARTIST 0
-#define RUGA_RESPONSE_PHYSICAL 1
+// response_model's options in the order ruga_enum takes them: a value it does not know falls back to the first,
+// the default
+#define RUGA_RESPONSE_PHYSICAL 0
+#define RUGA_RESPONSE_ARTIST 1
 
 // (1): wavelength for film thickness h (scene units) and stiffness ratio r = Ebar_f / Ebar_s.
 float ruga_fold_wavelength(float h, float r)

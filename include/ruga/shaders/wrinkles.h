@@ -48,7 +48,7 @@ void ruga_wrinkles_shade(
     int model = ruga_enum("ruga_wrinkles", "strain_model", strain_model, "intrinsic", "paper", "", "", "");
     int measure = ruga_enum("ruga_wrinkles", "strain_measure", strain_measure, "cauchy_green", "euler_almansi", "", "",
                             "");
-    int response = ruga_enum("ruga_wrinkles", "response_model", response_model, "artist", "physical", "", "", "");
+    int response = ruga_enum("ruga_wrinkles", "response_model", response_model, "physical", "artist", "", "", "");
     int uv_space = ruga_noise_space("ruga_wrinkles", noise_space);
     int phasor = ruga_enum("ruga_wrinkles", "fold_noise", fold_noise, "phasor", "gabor", "", "", "") ==
                  RUGA_FOLD_NOISE_PHASOR;
@@ -86,8 +86,7 @@ void ruga_wrinkles_shade(
 
     // Section 2: dynamic wrinkles. Amplitude and frequency from the strain response (artist curve, or the
     // film-on-foundation mechanics: response.h), fold fields (phasor.h, or folds.h's Gabor sum) faded by the
-    // footprint filter; a region
-    // mask or two blend up to three physical materials (response.h).
+    // footprint filter; a region mask or two blend up to three physical materials (response.h).
     point q = uv_space ? point(uvp[0] * uv_scale, uvp[1] * uv_scale, 0) : bind.p_rest;
     vector dir = uv_space ? d.compression_st : d.compression_dir;
     if (uv_space) {

@@ -92,3 +92,28 @@ def test_presets_name_shows_values_and_what_the_mode_does_not_read():
         assert "ignored in this mode" not in out, out
     proc = ruga("presets", "skinn")
     assert proc.returncode == 1 and "unknown preset 'skinn'" in proc.stderr
+
+
+@pytest.mark.parametrize("cmd", [
+    ["bake", PLANE, "--shader", "ruga_wrinkles", "-o", "height={out}"],
+    ["render", PLANE, "--shader", "ruga_wrinkles", "--output", "height", "-o", "{out}"],
+    ["render", PLANE, "--beauty", "-o", "{png}"],
+    ["sweep", PLANE, "--bake", "-o", "{png}"],
+])
+def test_a_missing_output_directory_is_refused_before_rendering(tmp_path, cmd):
+    missing = tmp_path / "no" / "such"
+    args = [a.format(out=missing / "h.exr", png=missing / "s.png") for a in cmd]
+    proc = ruga(*args)
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert proc.returncode == 1 and len(lines) == 1 and "does not exist" in lines[0], proc.stderr
+    assert os.listdir(tmp_path) == []
+
+
+def test_res_is_w_or_w_h_everywhere(tmp_path):
+    out = tmp_path / "r.exr"
+    proc = ruga("render", PLANE, "--shader", "ruga_wrinkles", "--output", "height", "--res", "16", "--spp", "1",
+                "-o", str(out))
+    assert proc.returncode == 0 and out.exists(), proc.stderr
+    proc = ruga("render", PLANE, "--shader", "ruga_wrinkles", "--output", "height", "--res", "16", "16", "16",
+                "-o", str(out))
+    assert proc.returncode == 1 and "expected W [H]" in proc.stderr, proc.stderr

@@ -112,6 +112,22 @@ def tile_path(pattern: str, tile: int) -> str:
     return pattern.replace(UDIM_TOKEN, str(tile))
 
 
+def parse_res(values: list[int]) -> tuple[int, int]:
+    """``--res W [H]``, the same for every subcommand: (W, H), H defaulting to W, each 1..16384."""
+    if not 1 <= len(values) <= 2 or min(values) < 1 or max(values) > 16384:
+        raise RugaError(f"--res {' '.join(map(str, values))}: expected W [H], each 1..16384")
+    return values[0], values[-1]
+
+
+def check_output_dir(path: str, flag: str = "-o") -> None:
+    """Refuse an output whose directory is missing or not writable before anything renders."""
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise RugaError(f"{flag} {path}: the directory {folder} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise RugaError(f"{flag} {path}: the directory {folder} is not writable")
+
+
 def parse_outputs(items: list[str]) -> list[tuple[str, str]]:
     """``OUTPUT=FILE`` pairs from ``-o``."""
     pairs = []
@@ -121,6 +137,7 @@ def parse_outputs(items: list[str]) -> list[tuple[str, str]]:
             raise RugaError(f"-o {item}: expected OUTPUT=FILE.exr")
         if not path.lower().endswith(".exr"):
             raise RugaError(f"-o {item}: output files are OpenEXR; use a .exr name")
+        check_output_dir(path)
         pairs.append((name, path))
     return pairs
 
@@ -179,7 +196,8 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.description = __doc__.splitlines()[0].split(": ", 1)[1]
     add_common_arguments(p)
     p.add_argument("--shader", required=True, help="a shader built by the project, or the path of any .oso")
-    p.add_argument("--res", type=int, nargs="+", default=[256], metavar=("W", "H"), help="resolution (H defaults to W)")
+    p.add_argument("--res", type=int, nargs="+", default=[256], metavar=("W", "H"),
+                   help="resolution W [H] (H defaults to W; default: %(default)s)")
     p.add_argument("-o", dest="outputs", action="append", required=True, metavar="OUTPUT=FILE.exr", help="output to write")
     p.add_argument("--frames", help="bake several frames (A:B[:STEP], A,B,C or all); output names hold #### for "
                                     "the frame number. Frames whose outputs exist are skipped: an interrupted run "
@@ -194,10 +212,7 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     from .harness import Session, write_exr
 
-    if len(args.res) > 2 or min(args.res) < 1 or max(args.res) > 16384:
-        raise RugaError(f"--res {' '.join(map(str, args.res))}: expected W [H], each 1..16384")
-    width = args.res[0]
-    height = args.res[1] if len(args.res) > 1 else width
+    width, height = parse_res(args.res)
     outputs = parse_outputs(args.outputs)
     iface, params, stage, scene = prepare(args, args.shader)
     for name, _ in outputs:

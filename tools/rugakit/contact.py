@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .bake import add_common_arguments, parse_frames, prepare
+from .bake import add_common_arguments, parse_frames, parse_res, prepare
 from .errors import RugaError
 
 
@@ -21,7 +21,8 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--shader", default="ruga_wrinkles", help="shader (default ruga_wrinkles)")
     p.add_argument("--output", default="tension", help="shader output (default tension)")
     p.add_argument("--frames", default="1:25:4", help="frames: A:B[:STEP], A,B,C or all (default 1:25:4)")
-    p.add_argument("--res", type=int, nargs=2, default=[320, 240], metavar=("W", "H"), help="tile size")
+    p.add_argument("--res", type=int, nargs="+", default=[320, 240], metavar=("W", "H"),
+                   help="tile size W [H] (H defaults to W; default: %(default)s)")
     p.add_argument("--bake", action="store_true", help="bake UV space instead of rendering the camera")
     p.add_argument("--scale", type=float, default=2.0, help="display gain applied to the data (default 2)")
     p.add_argument("--cols", type=int, default=0, help="tiles per row (default: square-ish)")
@@ -40,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     iface, params, stage, scene = prepare(args, args.shader)
     iface.check_output(args.output)
     frames = parse_frames(args.frames, stage.start, stage.end)
-    w, h = args.res
+    w, h = parse_res(args.res)
     session = Session(threads=args.threads, quiet=not args.verbose)
     session.load_stage(stage, args.subdivision, args.subdiv_levels, args.bind, args.rest_attribute)
     session.set_shader(iface, params)

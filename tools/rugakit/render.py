@@ -19,7 +19,7 @@ import os
 
 import numpy as np
 
-from .bake import add_common_arguments, metadata, prepare
+from .bake import add_common_arguments, check_output_dir, metadata, parse_res, prepare
 from .errors import RugaError
 from .harness import write_exr
 
@@ -40,7 +40,8 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--env-strength", type=float, default=0.6, help="beauty: environment strength")
     p.add_argument("--view", default="AgX", help="beauty: OpenColorIO view transform for the PNG (AgX, Standard)")
     p.add_argument("--no-denoise", action="store_true", help="beauty: keep the render noise (for measurements)")
-    p.add_argument("--res", type=int, nargs=2, default=[512, 512], metavar=("W", "H"), help="image size")
+    p.add_argument("--res", type=int, nargs="+", default=[512], metavar=("W", "H"),
+                   help="image size W [H] (H defaults to W; default: %(default)s)")
     p.add_argument("--spp", type=int, default=1, help="samples per pixel (1: pixel centres, box filter)")
     p.add_argument("-o", dest="out", required=True, metavar="FILE", help="output .exr (or .png: writes both)")
     return p
@@ -124,9 +125,10 @@ def run_beauty(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     from .harness import Session
 
-    w, h = args.res
-    if min(w, h) < 1 or max(w, h) > 16384 or args.spp < 1:
-        raise RugaError("--res W H must be 1..16384 and --spp at least 1")
+    w, h = args.res = parse_res(args.res)
+    if args.spp < 1:
+        raise RugaError(f"--spp {args.spp}: at least 1")
+    check_output_dir(args.out)
     if args.beauty:
         return run_beauty(args)
     if not args.output:

@@ -19,7 +19,7 @@ import shutil
 import sys
 from typing import Any
 
-from .bake import add_common_arguments, prepare, warn_unread
+from .bake import add_common_arguments, check_output_dir, parse_res, prepare, warn_unread
 from .errors import RugaError
 
 
@@ -39,7 +39,8 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--output", default="height", help="output to show (default height)")
     p.add_argument("--x", default="rho=0.0001,0.0003,0.0006,0.001", help="column parameter NAME=v1,v2,...")
     p.add_argument("--y", default="omega=100,250,500", help="row parameter NAME=v1,v2,...")
-    p.add_argument("--res", type=int, nargs=2, default=[192, 192], metavar=("W", "H"), help="tile size")
+    p.add_argument("--res", type=int, nargs="+", default=[192], metavar=("W", "H"),
+                   help="tile size W [H] (H defaults to W; default: %(default)s)")
     p.add_argument("--bake", action="store_true", help="bake UV space instead of rendering the camera")
     p.add_argument("--scale", type=float, default=None,
                    help="display gain (default: 0.5/max|value| over all tiles, signed data centred on grey)")
@@ -66,7 +67,7 @@ def sweep_tiles(args: argparse.Namespace) -> tuple[list[Any], list[str], int, st
                 iface.check_value(n, iface.coerce(n, v), f"{flag} {n}={v}")
     axes = {xname: iface.coerce(xname, xvals[0]), yname: iface.coerce(yname, yvals[0])}
     warn_unread(iface, dict(params, **axes), axes)
-    w, h = args.res
+    w, h = parse_res(args.res)
     session = Session(threads=args.threads, quiet=not args.verbose)
     session.load_stage(stage, args.subdivision, args.subdiv_levels, args.bind, args.rest_attribute)
     if not args.bake:
@@ -103,7 +104,14 @@ def run(args: argparse.Namespace) -> int:
 
     if not args.out.lower().endswith(".png"):
         raise RugaError(f"-o {args.out}: the contact sheet is a .png")
-    tiles, labels, cols, title = sweep_tiles(args)
+    check_output_dir(args.out)
+    try:
+        tiles, labels, cols, title = sweep_tiles(args)
+    except BaseException:
+        cache = args.out + ".tiles"
+        if os.path.isdir(cache) and not os.listdir(cache):  # nothing to resume from: leave nothing behind
+            os.rmdir(cache)
+        raise
     shown, note = display_data(tiles, args.scale)
     title += "  " + note
     save_image(contact_sheet(shown, labels, cols, title), args.out)

@@ -156,7 +156,7 @@ def prepare(args: argparse.Namespace, shader: str) -> tuple[Any, dict[str, Any],
     from .harness import ShaderInterface
     from .paths import resolve_scene
     from .presets import preset_params
-    from .usdmesh import read_stage
+    from .usdmesh import read_stage, rest_frame_warning
 
     iface = ShaderInterface.load(shader)
     params: dict[str, Any] = {}
@@ -176,8 +176,9 @@ def prepare(args: argparse.Namespace, shader: str) -> tuple[Any, dict[str, Any],
                 )
     for note in stage.notes:
         print(f"ruga: note: {note}", file=sys.stderr)
-    if stage.rest_frame and "Pref" in iface.inputs:
-        print(f"ruga: warning: {stage.rest_frame}", file=sys.stderr)
+    rest = rest_frame_warning(stage) if "Pref" in iface.inputs else None
+    if rest:
+        print(f"ruga: warning: {rest}", file=sys.stderr)
     return iface, params, stage, scene
 
 

@@ -83,9 +83,7 @@ def _label(img: np.ndarray, text: str) -> np.ndarray:
     return np.asarray(contact_sheet([img], [text], 1, None, pad=0))
 
 
-#: Fig. 1's panels: label, wrinkles preset (None: no wrinkles). Issue #16: the artist skin preset reads as noise
-#: (short, symmetric ripples); the physical skin_elbow preset draws folds (long crests, narrow valleys).
-#: The Gabor option as plain anisotropic Gabor noise under the artist response (rho, omega): the look of the
+#: Fig. 1's panels: label, parameters over the skin preset (None: no wrinkles). The Gabor option as plain anisotropic Gabor noise under the artist response (rho, omega): the look of the
 #: paper's wrinkles, shown beside the default phasor folds.
 GABOR_ARTIST = {"response_model": "artist", "fold_noise": "gabor", "bandwidth": 1.0, "crest_length": 1.0,
                 "crease": 0.0}

@@ -216,24 +216,29 @@ def jiang_rest_wavelength(h: float, r: float, eps_c):
     return jiang_wavelength(h, r, e) * (1.0 + e)
 
 
+def vortex_keep(a: np.ndarray, b: np.ndarray, share: float, what: str) -> np.ndarray:
+    """The pixels to compare an analytic slope `a` with its central differences `b` on: all but those where either
+    exceeds 6 times its standard deviation, a phasor field's vortex cores (phasor.h), far below a pixel, where the
+    exact gradient peaks and central differences over two pixels cannot follow. AssertionError when more than
+    `share` of the pixels are set aside (a gradient that is wrong and large everywhere cannot hide there)."""
+    keep = (np.abs(a) <= 6.0 * a.std()) & (np.abs(b) <= 6.0 * b.std())
+    assert 1.0 - keep.mean() <= share, f"{what}: {1.0 - keep.mean():.2%} of pixels have outlying slopes"
+    return keep
+
+
 def st_gradient_agreement(h: np.ndarray, g: np.ndarray, vortex_share: float = 0.0) -> list[tuple[str, float, float]]:
     """A baked height (H, W) over st in [0, 1]^2 (row 0 at t near 1) against its baked analytic gradient
     (H, W, >= 2: d/ds, d/dt): for each axis (name, correlation with central differences, 99th-percentile error as
     a share of the central differences' range).
 
-    vortex_share > 0 sets aside, from the correlation only, the pixels where either gradient exceeds 6 times its
-    rms: a phasor field's vortices (phasor.h) have cores far below a pixel, where the exact gradient peaks and
-    central differences over two pixels cannot follow. The share set aside must stay below vortex_share (a
-    wrong gradient that is large everywhere cannot hide there); the 99th-percentile error is over all pixels."""
+    vortex_share > 0 sets aside, from the correlation only, a phasor field's vortex cores (vortex_keep, at most
+    that share of the pixels); the 99th-percentile error is over all pixels."""
     n = h.shape[0]
     dhds = (h[:, 2:] - h[:, :-2]) * (n / 2.0)
     dhdt = -(h[2:, :] - h[:-2, :]) * (n / 2.0)  # rows go down, t goes up
     out = []
     for name, a, b in (("d/ds", g[:, 1:-1, 0], dhds), ("d/dt", g[1:-1, :, 1], dhdt)):
-        keep = np.ones(a.shape, dtype=bool)
-        if vortex_share > 0.0:
-            keep = (np.abs(a) <= 6.0 * a.std()) & (np.abs(b) <= 6.0 * b.std())
-            assert 1.0 - keep.mean() <= vortex_share, f"{name}: {1.0 - keep.mean():.2%} of pixels have outlying slopes"
+        keep = vortex_keep(a, b, vortex_share, name) if vortex_share > 0.0 else np.ones(a.shape, dtype=bool)
         r = float(np.corrcoef(a[keep], b[keep])[0, 1])
         out.append((name, r, float(np.percentile(np.abs(a - b), 99) / np.abs(b).max())))
     return out

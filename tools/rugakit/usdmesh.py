@@ -116,7 +116,6 @@ class StageData:
     camera: dict[str, Any] | None  # first UsdGeomCamera: path, transform (4x4, row vectors), lens, clipping
     notes: list[str] = field(default_factory=list)
     frame: float | None = None  # time code read; None = no time range: earliest sample / default value
-    rest_frame: str | None = None  # set when every mesh is at its rest pose (up to a rigid motion): the warning
 
 
 def _pxr() -> tuple[Any, Any, Any]:
@@ -376,7 +375,7 @@ def read_stage(path: str, frame: float | None = None) -> StageData:
     ]
     if not meshes:
         raise RugaError(f"{path}: no UsdGeomMesh prims on the stage")
-    data = StageData(
+    return StageData(
         path=path,
         meshes=meshes,
         meters_per_unit=float(UsdGeom.GetStageMetersPerUnit(stage)),
@@ -386,8 +385,6 @@ def read_stage(path: str, frame: float | None = None) -> StageData:
         notes=notes,
         frame=None if time.IsEarliestTime() or time.IsDefault() else float(time.GetValue()),
     )
-    data.rest_frame = _rest_frame_warning(stage, data)
-    return data
 
 
 #: a mesh is at its rest pose when no point is further than this share of its size from the rest pose rigidly
@@ -408,13 +405,15 @@ def _rigid_residual(rest: np.ndarray, points: np.ndarray) -> float:
     return float(np.abs(a @ rot - b).max()) / size
 
 
-def _rest_frame_warning(stage: Any, data: StageData) -> str | None:
-    """When every mesh is at its rest pose at the frame read (and none carries per-vertex strain), the warning
-    that nothing will fold, naming the time samples at which the meshes do deform."""
+def rest_frame_warning(data: StageData) -> str | None:
+    """When every mesh of a stage read by :func:`read_stage` is at its rest pose at the frame read (and none
+    carries per-vertex strain), the warning that nothing will fold, naming the time samples at which the meshes
+    do deform (the stage is opened again for them only then)."""
     if any(md.strain for md in data.meshes) or any(_rigid_residual(md.rest, md.points) > REST_TOLERANCE
                                                     for md in data.meshes):
         return None
     Usd, UsdGeom, _ = _pxr()
+    stage = Usd.Stage.Open(data.path)
     deforming: set[float] = set()
     for md in data.meshes:
         attr = UsdGeom.Mesh(stage.GetPrimAtPath(md.path)).GetPointsAttr()

@@ -110,9 +110,7 @@ def check_seamless_on_the_curved_field(ctx):
             gs, gt = g[2:-2, sl, 0], g[2:-2, sl, 1]
             e_num.append(np.hypot(gs - dhds, gt - dhdt).ravel())
             e_den.append(np.hypot(dhds, dhdt).ravel())
-            # the phasor's vortices, far below a pixel, set aside as folds_ref.st_gradient_agreement does
-            keep = (np.abs(gt) <= 6.0 * gt.std()) & (np.abs(dhdt) <= 6.0 * dhdt.std())
-            assert keep.mean() >= 0.99, f"{m}: {1 - keep.mean():.2%} of the pixels have outlying slopes"
+            keep = R.vortex_keep(gt, dhdt, 0.01, m)  # the phasor's vortex cores, far below a pixel
             corr.append(np.corrcoef(gt[keep], dhdt[keep])[0, 1])
         errs[m] = (np.median(np.concatenate(e_num)) / np.median(np.concatenate(e_den)), min(corr))
         print(f"    elbow 25, {m}: d/dt correlation {errs[m][1]:.4f}, gradient median relative error {errs[m][0]:.4f}")

@@ -2,7 +2,8 @@
 # Copyright Contributors to the Ruga Project.
 #
 # ctest drives everything: one test per pytest module under tests/tools/, one per declarative test directory
-# under tests/shaders/ (proofs) and tests/regress/ (regression images), each run by tests/runner.py.
+# under tests/shaders/ (proofs, run by tests/runner.py) and tests/regress/ (regression images, run by
+# `tools/ruga regress`, which writes build/tests/regress/<name>/junit.xml and, on failure, report.html).
 
 # Resources: each test declares PROCESSORS 1 and its renders use every core (RUGA_THREADS unset). A test is
 # mostly serial Python (bpy start-up, scene building, NumPy checks) between short render bursts, so with
@@ -44,7 +45,13 @@ foreach(_t IN LISTS _shader_tests)
     get_filename_component(_suite "${_suite}" NAME)
     # backends = ["cycles", "testshade"] in test.toml (default: cycles only)
     file(STRINGS "${_t}" _backends REGEX "^backends *=")
-    if(NOT _backends OR _backends MATCHES "\"cycles\"")
+    if(_suite STREQUAL "regress")  # regression images run through the studio-facing `ruga regress`
+        add_test(NAME ${_suite}/${_n}
+                 COMMAND "${CMAKE_SOURCE_DIR}/tools/ruga" regress "${_dir}"
+                         --out "${CMAKE_BINARY_DIR}/tests/regress/${_n}"
+                 WORKING_DIRECTORY "${CMAKE_SOURCE_DIR}")
+        set_tests_properties(${_suite}/${_n} PROPERTIES ENVIRONMENT "${RUGA_TEST_ENV}" LABELS ${_suite})
+    elseif(NOT _backends OR _backends MATCHES "\"cycles\"")
         add_test(NAME ${_suite}/${_n}
                  COMMAND "${RUGA_VENV_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/runner.py" "${_dir}"
                  WORKING_DIRECTORY "${CMAKE_SOURCE_DIR}")

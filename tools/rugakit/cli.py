@@ -28,6 +28,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "scenes": ("scenes", "regenerate the reference scenes in scenes/ (or --check them)"),
     "contact": ("contact", "contact sheet of the tension map over an animation"),
     "sweep": ("sweep", "labelled contact sheet over a grid of two shader parameters (rho x omega by default)"),
+    "regress": ("regress", "run folders of render specs against reference images (idiff thresholds, JUnit XML, HTML)"),
     "bench": ("bench", "cost per shading sample against the alternatives, bump vs displacement, harness cost"),
     "lint": ("lint", "check compiled shaders against the RenderMan OSL pattern rules"),
     "mtlx": ("mtlx", "write MaterialX nodedefs with genosl implementations (--check: validate, generate, compile)"),

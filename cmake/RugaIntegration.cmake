@@ -5,7 +5,8 @@
 #   addon      build/ruga_blender.zip: the Blender add-on (extension) with the .oso files, presets.json and the
 #              wiring contract (tools/ruga addon)
 #   materialx  build/materialx/ruga/: MaterialX nodedefs with genosl implementations (tools/ruga mtlx)
-# Both read the shaders' compiled interfaces, so a new shader or parameter is picked up on the next build.
+#   usd        build/usd/shaders/: UsdShade shader definitions (tools/ruga usdshade --definitions-only)
+# All read the shaders' compiled interfaces, so a new shader or parameter is picked up on the next build.
 # Included from the top-level CMakeLists.txt after the shaders target (uses RUGA_SHADER_OBJECTS).
 
 set(_ruga_py_env "${CMAKE_COMMAND}" -E env "RUGA_BUILD_DIR=${CMAKE_BINARY_DIR}" "PYTHONPATH=${CMAKE_SOURCE_DIR}/tools"
@@ -42,5 +43,36 @@ add_custom_command(
 add_custom_target(materialx ALL DEPENDS ${RUGA_MTLX_OUTPUTS})
 add_dependencies(materialx shaders)
 
+
+# ----------------------------------------------------------------------------------------------------- usd
+# build/usd/shaders/<id>.usda: one UsdShade shader definition per shader, its source asset relative to the .oso
+# (../../shaders/<id>.oso, the same in the build tree and the install tree), read by USD's filesystem discovery
+# (ruga-env.sh). The preset materials are committed in scenes/materials/ (tools/ruga usdshade regenerates them).
+set(RUGA_USD_DEFS_DIR "${CMAKE_BINARY_DIR}/usd/shaders")
+set(RUGA_USD_DEFS)
+foreach(_oso IN LISTS RUGA_SHADER_OBJECTS)
+    get_filename_component(_n "${_oso}" NAME_WE)
+    list(APPEND RUGA_USD_DEFS "${RUGA_USD_DEFS_DIR}/${_n}.usda")
+endforeach()
+add_custom_command(
+    OUTPUT ${RUGA_USD_DEFS}
+    COMMAND ${_ruga_py_env} -m rugakit.usdshade --definitions-only --definitions "${RUGA_USD_DEFS_DIR}"
+            ${RUGA_SHADER_OBJECTS}
+    DEPENDS ${RUGA_SHADER_OBJECTS} "${CMAKE_SOURCE_DIR}/tools/rugakit/usdshade.py"
+    COMMENT "Writing the USD shader definitions ${RUGA_USD_DEFS_DIR}"
+    VERBATIM)
+add_custom_target(usd ALL DEPENDS ${RUGA_USD_DEFS})
+add_dependencies(usd shaders)
+configure_file("${CMAKE_SOURCE_DIR}/cmake/ruga-env.sh" "${CMAKE_BINARY_DIR}/ruga-env.sh" COPYONLY)
+
+# ------------------------------------------------------------------------------------------------- install
+# cmake --install build --prefix /opt/ruga: a self-contained package folder, as renderer plug-ins ship
+# (docs/install.md): shaders/, include/ruga/, materialx/ruga/, usd/{shaders,materials}/, blender/, ruga-env.sh
 install(FILES "${RUGA_ADDON_ZIP}" DESTINATION blender)
 install(DIRECTORY "${RUGA_MTLX_DIR}/ruga" DESTINATION materialx)
+install(FILES ${RUGA_USD_DEFS} DESTINATION usd/shaders)
+file(GLOB RUGA_USD_MATERIALS CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/scenes/materials/*.usda")
+install(FILES ${RUGA_USD_MATERIALS} DESTINATION usd/materials)
+install(FILES "${CMAKE_SOURCE_DIR}/scenes/elbow.usda" DESTINATION usd)  # the scene elbow_skin.usda binds
+install(FILES "${CMAKE_SOURCE_DIR}/cmake/ruga-env.sh" DESTINATION .)
+install(FILES "${CMAKE_SOURCE_DIR}/LICENSE" DESTINATION .)

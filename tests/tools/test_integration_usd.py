@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""``ruga usdshade``: scenes/materials are current, pass usdchecker's rules with the Ruga definitions
-registered, and the checker does catch a mistyped input or an unknown node."""
+"""``ruga usdshade``: scenes/materials are current and pass usdchecker's rules with the Ruga definitions
+discovered by USD itself; the checker does catch a mistyped input or an unknown node; an installed tree passes a
+stock usdchecker with nothing but its ruga-env.sh."""
 
 from __future__ import annotations
 
@@ -14,6 +15,13 @@ from clihelp import REPO
 
 TOOLS = os.path.join(REPO, "tools")
 MATERIALS = os.path.join(REPO, "scenes", "materials")
+sys.path.insert(0, TOOLS)
+from rugakit.paths import build_dir  # noqa: E402
+from rugakit.presets import load_presets  # noqa: E402
+from rugakit.usdshade import discovery_env  # noqa: E402
+
+DEFS = os.path.join(build_dir(), "usd", "shaders")  # the build's definitions (the usd target)
+os.environ.update(discovery_env(DEFS))  # this process's Sdr discovers them, as ruga-env.sh has a pipeline's
 
 
 def usdshade(*args: str) -> subprocess.CompletedProcess:
@@ -31,12 +39,11 @@ def test_committed_materials_are_current(tmp_path):
     out = tmp_path / "scenes" / "materials"  # same depth below scenes/ as the committed folder
     out.mkdir(parents=True)
     shutil.copy(os.path.join(REPO, "scenes", "elbow.usda"), tmp_path / "scenes")
-    proc = usdshade("--out", str(out))
+    proc = usdshade("--out", str(out), "--definitions", str(tmp_path / "defs"))
     assert proc.returncode == 0, proc.stderr
     assert _files(out) == _files(MATERIALS)
-    from rugakit.presets import load_presets
-
-    assert {f"ruga_{p}.usda" for p in load_presets()} | {"ruga_shaders.usda", "elbow_skin.usda"} == set(_files(out))
+    names = {f"ruga_{p}{s}.usda" for p in load_presets() for s in ("", "_prman")}
+    assert names | {"elbow_skin.usda"} == set(_files(out))
     for f in _files(out):
         with open(os.path.join(MATERIALS, f)) as fh:
             committed = fh.read()
@@ -49,13 +56,13 @@ def test_committed_materials_pass_the_checker():
     from rugakit.paths import available_shaders
 
     for s in available_shaders():
-        assert f"definition {s}:" in proc.stdout and "sourceAsset resolves to it" in proc.stdout
-    for f in _files(MATERIALS):
-        if f != "ruga_shaders.usda":
-            assert f"usdchecker rules pass: {os.path.join(MATERIALS, f)} (2 Ruga shader(s) type-checked" in proc.stdout
-    # the only thing excused is RenderMan's own Bxdf
-    assert proc.stdout.count("unverified here") == len(_files(MATERIALS)) - 1
-    assert "unverified here: /ruga_skin/PxrSurface (PxrSurface:" in proc.stdout
+        assert f"definition {s}:" in proc.stdout and "its source asset resolves to it" in proc.stdout
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("usdchecker rules pass: ")]
+    assert len(lines) == len(_files(MATERIALS))
+    # the only thing excused is RenderMan's own Bxdf, in the RenderMan layers
+    for ln in lines:
+        prman = "_prman.usda" in ln
+        assert ("unverified here: /ruga_" in ln and "/PxrSurface (a RenderMan Bxdf" in ln) == prman, ln
 
 
 def test_network_shape():
@@ -68,17 +75,24 @@ def test_network_shape():
     mesh = stage.GetPrimAtPath("/World/Cylinder")
     mat, _ = UsdShade.MaterialBindingAPI(mesh).ComputeBoundMaterial()
     assert mat.GetPath() == "/World/Looks/ruga_skin"
-    surf = mat.ComputeSurfaceSource("ri")[0]
-    assert UsdShade.Shader(surf).GetShaderId() == "PxrSurface"
-    src = UsdShade.Shader(surf).GetInput("bumpNormal").GetConnectedSources()[0][0]
-    micro = UsdShade.Shader(src.source.GetPrim())
-    assert micro.GetShaderId() == "ruga_microstructure" and src.sourceName == "bump_normal"
+    micro = UsdShade.Shader(mat.GetPrim().GetChild("ruga_microstructure"))
     base = micro.GetInput("base_height").GetConnectedSources()[0][0]
     assert UsdShade.Shader(base.source.GetPrim()).GetShaderId() == "ruga_wrinkles" and base.sourceName == "height"
     assert UsdShade.Shader(mat.ComputeSurfaceSource()[0]).GetShaderId() == "UsdPreviewSurface"
-    defs = Usd.Stage.Open(os.path.join(MATERIALS, "ruga_shaders.usda"))
+    assert not mat.GetSurfaceOutput("ri"), "the stock-clean material carries RenderMan's Bxdf"
+    # RenderMan's layer: PxrSurface fed the bump normal and the bump-to-roughness (docs/b2r.md's table)
+    ri_stage = Usd.Stage.Open(os.path.join(MATERIALS, "ruga_skin_prman.usda"))
+    ri = UsdShade.Material(ri_stage.GetPrimAtPath("/ruga_skin"))
+    surf = UsdShade.Shader(ri.ComputeSurfaceSource("ri")[0])
+    assert surf.GetShaderId() == "PxrSurface"
+    for inp, out in (("bumpNormal", "bump_normal"), ("specularRoughness", "roughness"),
+                     ("specularAnisotropy", "anisotropy"), ("specularAnisotropyDirection", "aniso_direction")):
+        src = surf.GetInput(inp).GetConnectedSources()[0][0]
+        assert UsdShade.Shader(src.source.GetPrim()).GetShaderId() == "ruga_microstructure" and src.sourceName == out
+    defs = Usd.Stage.Open(os.path.join(DEFS, "ruga_wrinkles.usda"))
     w = UsdShade.Shader(defs.GetPrimAtPath("/ruga_wrinkles"))
-    assert w.GetImplementationSource() == "sourceAsset" and w.GetSourceAsset("osl").path == "ruga_wrinkles.oso"
+    assert w.GetImplementationSource() == "sourceAsset"
+    assert w.GetSourceAsset("osl").path == w.GetSourceAsset().path == "../../shaders/ruga_wrinkles.oso"
     assert w.GetInput("Pref").GetSdrMetadataByKey("lockgeom") == "0"
 
 
@@ -90,7 +104,7 @@ def test_checker_catches_mistakes(tmp_path):
     assert "float inputs:film_thickness = " in text
     skin.write_text(text.replace("float inputs:film_thickness = ", "int inputs:film_thickness = 1 #").replace(
         'uniform token info:id = "ruga_microstructure"', 'uniform token info:id = "ruga_nosuchshader"'))
-    proc = usdshade("--check", "--out", str(out))
+    proc = usdshade("--check", "--out", str(out), "--definitions", DEFS)
     assert proc.returncode == 1
     assert "Incorrect type for /ruga_skin/ruga_wrinkles.inputs:film_thickness. Expected 'float'; got 'int'" in proc.stderr
     assert "Shader </ruga_skin/ruga_microstructure> has invalid shader node" in proc.stderr
@@ -108,13 +122,8 @@ def _registered():
     from rugakit.bpyenv import ensure_bpy_site
 
     ensure_bpy_site()
-    from pxr import Ar, Sdr
+    from pxr import Sdr
 
-    from rugakit.paths import shader_build_dir
-    from rugakit.usdshade import register_definitions
-
-    Ar.DefaultResolver.SetDefaultSearchPath([shader_build_dir()])
-    register_definitions(os.path.join(MATERIALS, "ruga_shaders.usda"))
     return Sdr.Registry()
 
 
@@ -131,7 +140,7 @@ def test_definitions_follow_sdr_conventions():
     from rugakit.paths import available_shaders
 
     for name in available_shaders():
-        node = reg.GetShaderNodeByIdentifierAndType(name, "osl")
+        node = reg.GetShaderNodeByIdentifier(name)
         assert node is not None, name
         assert "role" not in node.GetMetadata() or node.GetMetadata()["role"] in SDR_ROLES, node.GetMetadata()
         iface = _interface(name)
@@ -186,3 +195,59 @@ def test_primvars_read_from_the_bytecode(tmp_path):
 
     assert json.loads(proc.stdout.strip().splitlines()[-1]) == ["Pref", "rest_position", "__Pref", "pref", "rest",
                                                                  "my_rest"]
+
+
+# ------------------------------------------------------------------ the installed tree, as a studio's stock tools see it
+STOCK_CHECK = r"""
+import json, sys
+from pxr import Sdr, UsdUtils
+nodes = {i: Sdr.Registry().GetShaderNodeByIdentifier(i) for i in ("ruga_wrinkles", "ruga_microstructure")}
+out = {"impl": {i: n.GetResolvedImplementationURI() if n and n.IsValid() else None for i, n in nodes.items()},
+       "failed": {}}
+for path in sys.argv[1:]:
+    c = UsdUtils.ComplianceChecker()
+    c.CheckCompliance(path)
+    out["failed"][path] = c.GetFailedChecks() + c.GetErrors()
+print(json.dumps(out))
+"""
+
+
+def _stock(prefix, source_env: bool) -> dict:
+    """usdchecker's ComplianceChecker and Sdr in bash with bpy's USD and, if asked, nothing but ruga-env.sh."""
+    import json
+
+    from rugakit.bpyenv import bpy_site_packages
+
+    mats = sorted(str(p) for p in (prefix / "usd" / "materials").glob("*.usda") if "_prman" not in p.name)
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("PXR_SDR", "PXR_NDR"))}
+    env["PYTHONPATH"] = bpy_site_packages()
+    script = (f". '{prefix}/ruga-env.sh' && " if source_env else "") + 'exec "$0" -c "$1" "${@:2}"'
+    proc = subprocess.run(["bash", "-c", script, sys.executable, STOCK_CHECK, *mats], capture_output=True,
+                          text=True, env=env)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def test_installed_materials_pass_a_stock_usdchecker(tmp_path):
+    """`cmake --install` lays out shaders/, usd/shaders/ (definitions), usd/materials/; after sourcing the
+    installed ruga-env.sh, stock Sdr resolves both shaders to the installed .oso and usdchecker's rules pass on
+    every material with no registration by the project; without it they fail; a moved tree still works."""
+    prefix = tmp_path / "opt" / "ruga"
+    proc = subprocess.run(["cmake", "--install", build_dir(), "--prefix", str(prefix)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    for rel in ("shaders/ruga_wrinkles.oso", "shaders/presets.json", "usd/shaders/ruga_wrinkles.usda",
+                "usd/materials/ruga_skin.usda", "usd/materials/ruga_skin_prman.usda", "materialx/ruga/ruga_defs.mtlx",
+                "blender/ruga_blender.zip", "include/ruga/shaders/wrinkles.h", "ruga-env.sh"):
+        assert (prefix / rel).is_file(), rel
+    got = _stock(prefix, True)
+    for name, impl in got["impl"].items():
+        assert impl == str(prefix / "shaders" / f"{name}.oso"), (name, impl)
+    assert len(got["failed"]) == len(load_presets()) + 1  # the materials and the bound elbow
+    assert all(not f for f in got["failed"].values()), got["failed"]
+    bare = _stock(prefix, False)
+    assert any("has invalid shader node" in f for fs in bare["failed"].values() for f in fs), "a check that cannot fail"
+    moved = tmp_path / "elsewhere"
+    os.rename(prefix, moved)
+    got = _stock(moved, True)
+    assert got["impl"]["ruga_wrinkles"] == str(moved / "shaders" / "ruga_wrinkles.oso")
+    assert all(not f for f in got["failed"].values()), got["failed"]

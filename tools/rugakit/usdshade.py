@@ -2,54 +2,64 @@
 # Copyright Contributors to the Ruga Project.
 """``ruga usdshade``: UsdShade networks for the compiled shaders, and their validation.
 
-Writes (default ``scenes/materials/``):
+Writes:
 
-- ``ruga_shaders.usda``: a shader-definition layer in UsdShade's own format (the format of usdShaders'
-  ``shaderDefs.usda``), one ``Shader`` prim per compiled shader: ``info:id``, ``info:implementationSource =
-  "sourceAsset"``, ``info:osl:sourceAsset = @<name>.oso@`` (a search-path asset: resolve it by putting the
-  shader folder on the resolver's search path, ``PXR_AR_DEFAULT_SEARCH_PATH``), and every input and output
-  with its Sdf type, default and ``sdrMetadata`` (label, page, help, widget, options, lockgeom) from the
-  .oso; inputs marked ``int connectable = 0`` (settings) get ``connectability = "interfaceOnly"``, which the
-  shader-definition parser reports as Sdr's ``connectable = 0``. Sdr's conventions (openusd.org/dev/api/_sdr__shader_property.html,
-  openusd.org/release/api/shader_node_8h_source.html): nested pages are delimited by ``:`` (OSL's ``.``
-  becomes ``:``); the node declares the primvars it reads in ``primvars`` (``|``-separated): every
-  ``lockgeom = 0`` input (bound from the primvar of its own name) and every name the shader looks up with a
-  constant ``getattribute("name", ...)`` (read from the .oso's op stream; renderer attributes such as
-  ``geom:...`` excluded). No node ``role``: Sdr's roles (primvar, texture, field, math) tag reader nodes, and
-  ``pattern`` is a node *context*, not a role.
-- ``ruga_<preset>.usda`` for each preset in ``shaders/presets.json``: a ``Material`` whose Ruga shaders are
-  referenced by ``info:id`` (the identifier a shader registry such as hdPrman's resolves to the .oso of that
-  name), layered like the beauty network (``harness.LAYER_LINKS``), the last one's ``bump_normal`` into
-  ``PxrSurface.bumpNormal`` (``outputs:ri:surface``) and a ``UsdPreviewSurface`` fallback
-  (``outputs:surface``, no wrinkles). ``Pref`` and ``st`` are left unauthored: renderers bind them from the
-  mesh's ``primvars:Pref`` / ``primvars:st`` by name (``lockgeom = 0``).
-- ``elbow_skin.usda``: ``scenes/elbow.usda`` with ``ruga_skin`` referenced and bound (MaterialBindingAPI).
+- ``<definitions>/<id>.usda`` (default ``build/usd/shaders/``, the ``usd`` build target): one shader
+  definition per compiled shader in UsdShade's own format (the format of usdShaders' ``shaderDefs.usda``), the
+  prim ``/<id>`` named by its identifier, which is what USD's filesystem discovery plugin reads
+  (``PXR_SDR_FS_PLUGIN_SEARCH_PATHS`` with ``usda`` in ``PXR_SDR_FS_PLUGIN_ALLOWED_EXTS``; see
+  :func:`discovery_env`): ``info:id``, ``info:implementationSource = "sourceAsset"``, ``info:sourceAsset`` (what
+  that discovery's universal source type reads) and ``info:osl:sourceAsset``, both the .oso relative to the
+  layer, and every input and output with its Sdf type, default and ``sdrMetadata`` (label, page, help, widget,
+  options, lockgeom) from the .oso; inputs marked ``int connectable = 0`` (settings) get ``connectability =
+  "interfaceOnly"``, which the shader-definition parser reports as Sdr's ``connectable = 0``. Sdr's conventions
+  (openusd.org/dev/api/_sdr__shader_property.html, openusd.org/release/api/shader_node_8h_source.html): nested
+  pages are delimited by ``:`` (OSL's ``.`` becomes ``:``); the node declares the primvars it reads in
+  ``primvars`` (``|``-separated): every ``lockgeom = 0`` input (bound from the primvar of its own name) and every
+  name the shader looks up with a constant ``getattribute("name", ...)`` (read from the .oso's op stream;
+  renderer attributes such as ``geom:...`` excluded). No node ``role``: Sdr's roles (primvar, texture, field,
+  math) tag reader nodes, and ``pattern`` is a node *context*, not a role.
+- ``<out>/ruga_<preset>.usda`` (default ``scenes/materials/``) for each preset in ``shaders/presets.json``: a
+  ``Material`` whose Ruga shaders are referenced by ``info:id``, layered like the beauty network
+  (``harness.LAYER_LINKS``), with a ``UsdPreviewSurface`` fallback on ``outputs:surface`` (no wrinkles): only
+  nodes stock USD defines once the definitions are discovered. ``Pref`` and ``st`` are left unauthored:
+  renderers bind them from the mesh's ``primvars:Pref`` / ``primvars:st`` by name (``lockgeom = 0``).
+- ``<out>/ruga_<preset>_prman.usda``: that Material referenced, with ``PxrSurface`` on ``outputs:ri:surface``
+  fed the bump normal and the bump-to-roughness (:data:`PXRSURFACE_LINKS`).
+- ``<out>/elbow_skin.usda``: ``scenes/elbow.usda`` with ``ruga_skin`` referenced and bound (MaterialBindingAPI).
 
-``--check`` registers the definitions with the shader registry (``Sdr.Registry().AddDiscoveryResult``, parsed by
-UsdShade's shader-definition parser, source type ``osl``), verifies that each registered node has exactly the
-.oso's inputs and outputs with the Sdf types the mapping gives and that its ``info:osl:sourceAsset`` resolves to
-the built .oso, then runs usdchecker's ``UsdUtils.ComplianceChecker`` over the materials and the bound scene.
-Its shader-type conformance rule then checks every authored Ruga input against the registered definition.
-The one failure it cannot avoid here is ``PxrSurface``: a RenderMan node that only RenderMan's plugins define,
-reported as unverified (and nothing else is excused).
+``--check`` runs, in a fresh interpreter whose only Ruga-specific input is the discovery environment, Sdr's
+lookup of each shader (exactly the .oso's inputs and outputs with the Sdf types the mapping gives, its source
+asset resolving to the built .oso) and usdchecker's ``UsdUtils.ComplianceChecker`` over the materials and the
+bound scene; its shader-type conformance rule checks every authored Ruga input against the discovered
+definition. The one failure it cannot avoid here is ``PxrSurface`` in the RenderMan layers, a node only
+RenderMan's plugins define, reported as unverified (and nothing else is excused).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
+import subprocess
 import sys
 from typing import Any
 
+from .bpyenv import bpy_site_packages
 from .errors import RugaError
 from .paths import SCENES_DIR, shader_build_dir
 
 MATERIALS_DIR = os.path.join(SCENES_DIR, "materials")
-DEFS_FILE = "ruga_shaders.usda"
 #: preset material key -> (PxrSurface input, Sdf type name); keys of harness.MATERIAL_SOCKETS
 PXRSURFACE_INPUTS = {"base_color": ("diffuseColor", "color3f"), "roughness": ("specularRoughness", "float"),
                      "subsurface_weight": ("subsurfaceGain", "float"), "sheen_weight": ("fuzzGain", "float")}
+#: last layer's output -> (PxrSurface input, Sdf type name): the bump normal and the bump-to-roughness (docs/b2r.md)
+PXRSURFACE_LINKS = {"bump_normal": ("bumpNormal", "normal"), "roughness": ("specularRoughness", "float"),
+                    "anisotropy": ("specularAnisotropy", "float"),
+                    "aniso_direction": ("specularAnisotropyDirection", "vector")}
+#: the RenderMan layer of preset P is ruga_P<PRMAN_SUFFIX>.usda
+PRMAN_SUFFIX = "_prman"
 #: preset material key -> (UsdPreviewSurface input, Sdf type name)
 PREVIEW_INPUTS = {"base_color": ("diffuseColor", "color3f"), "roughness": ("roughness", "float"),
                   "metallic": ("metallic", "float"), "ior": ("ior", "float"), "coat_weight": ("clearcoat", "float")}
@@ -147,61 +157,76 @@ def _save(stage: Any, path: str) -> str:
     return path
 
 
-def write_definitions(infos: list[dict[str, Any]], path: str) -> str:
+def write_definition(info: dict[str, Any], path: str, oso: str) -> str:
+    """One shader's definition layer ``<id>.usda`` (prim ``/<id>``): the file USD's filesystem discovery
+    (``PXR_SDR_FS_PLUGIN_SEARCH_PATHS``, extension ``usda``) turns into the Sdr node ``<id>``, parsed by UsdShade's
+    shader-definition parser. Both source assets (``info:sourceAsset``, which that discovery reads, and
+    ``info:osl:sourceAsset``) point at ``oso`` relative to the layer, so a copied tree keeps resolving."""
     from pxr import Sdf, UsdShade
 
-    stage = _new_stage(path, "Ruga shader definitions (UsdShade shaderDefs format), generated from the compiled "
-                             "shaders' interfaces by tools/ruga usdshade: do not edit.")
-    for info in infos:
-        name = info["name"]
-        sh = UsdShade.Shader.Define(stage, f"/{name}")
-        prim = sh.GetPrim()
-        if info["shader_metadata"].get("help"):
-            prim.SetDocumentation(str(info["shader_metadata"]["help"]))
-        sh.SetShaderId(name)
-        sh.SetSourceAsset(Sdf.AssetPath(f"{name}.oso"), "osl")
-        node_md = {"help": str(info["shader_metadata"].get("help", ""))}
-        primvars = primvars_read(info)
-        if primvars:
-            node_md["primvars"] = "|".join(primvars)
-        prim.SetMetadata("sdrMetadata", node_md)
-        for p in info["parameters"]:
-            t = sdf_type(p["type"])
-            port = sh.CreateOutput(p["name"], t) if p["output"] else sh.CreateInput(p["name"], t)
-            attr = port.GetAttr()
-            if not p["output"] and p["default"] is not None:
-                attr.Set(_usd_value(p["type"], p["default"]))
-            md = {k: str(p["metadata"][k]) for k in _META if p["metadata"].get(k) not in (None, "")}
-            if "page" in md:
-                md["page"] = md["page"].replace(".", SDR_PAGE_SEPARATOR)
-            if not p["output"] and p["metadata"].get("connectable", 1) == 0:
-                # a setting: UsdShade's own encoding, which its shader-definition parser turns into Sdr's
-                # connectable = 0 (an sdrMetadata "connectable" key is overridden by it)
-                port.SetConnectability(UsdShade.Tokens.interfaceOnly)
-            if p["metadata"].get("lockgeom") == 0:
-                md["lockgeom"] = "0"  # bound from a primvar of the same name
-            if md:
-                for k, v in md.items():
-                    port.SetSdrMetadataByKey(k, v)
-            if p["metadata"].get("help"):
-                attr.SetDocumentation(str(p["metadata"]["help"]))
-    stage.SetDefaultPrim(stage.GetPrimAtPath(f"/{infos[0]['name']}"))
+    name = info["name"]
+    stage = _new_stage(path, f"Ruga shader definition of {name} (UsdShade shaderDefs format), generated from the "
+                             "compiled shader's interface by tools/ruga usdshade: do not edit.")
+    sh = UsdShade.Shader.Define(stage, f"/{name}")
+    prim = sh.GetPrim()
+    if info["shader_metadata"].get("help"):
+        prim.SetDocumentation(str(info["shader_metadata"]["help"]))
+    sh.SetShaderId(name)
+    rel = os.path.relpath(oso, os.path.dirname(os.path.abspath(path))).replace(os.sep, "/")
+    rel = rel if rel.startswith(".") else "./" + rel
+    sh.SetSourceAsset(Sdf.AssetPath(rel), "osl")
+    sh.SetSourceAsset(Sdf.AssetPath(rel))
+    node_md = {"help": str(info["shader_metadata"].get("help", ""))}
+    primvars = primvars_read(info)
+    if primvars:
+        node_md["primvars"] = "|".join(primvars)
+    prim.SetMetadata("sdrMetadata", node_md)
+    for p in info["parameters"]:
+        _define_port(sh, p)
+    stage.SetDefaultPrim(prim)
     return _save(stage, path)
+
+
+def _define_port(sh: Any, p: dict[str, Any]) -> None:
+    """An input or output of a definition: its Sdf type, default, doc and sdrMetadata."""
+    from pxr import UsdShade
+
+    t = sdf_type(p["type"])
+    port = sh.CreateOutput(p["name"], t) if p["output"] else sh.CreateInput(p["name"], t)
+    attr = port.GetAttr()
+    if not p["output"] and p["default"] is not None:
+        attr.Set(_usd_value(p["type"], p["default"]))
+    md = {k: str(p["metadata"][k]) for k in _META if p["metadata"].get(k) not in (None, "")}
+    if "page" in md:
+        md["page"] = md["page"].replace(".", SDR_PAGE_SEPARATOR)
+    if not p["output"] and p["metadata"].get("connectable", 1) == 0:
+        # a setting: UsdShade's own encoding, which its shader-definition parser turns into Sdr's
+        # connectable = 0 (an sdrMetadata "connectable" key is overridden by it)
+        port.SetConnectability(UsdShade.Tokens.interfaceOnly)
+    if p["metadata"].get("lockgeom") == 0:
+        md["lockgeom"] = "0"  # bound from a primvar of the same name
+    for k, v in md.items():
+        port.SetSdrMetadataByKey(k, v)
+    if p["metadata"].get("help"):
+        attr.SetDocumentation(str(p["metadata"]["help"]))
 
 
 def write_material(preset: str, spec: dict[str, Any], infos: list[dict[str, Any]], layer_links: dict[str, str],
                    path: str) -> str:
+    """The preset's Material: the Ruga layers by ``info:id`` with the preset's values, linked as the beauty
+    network is, and a ``UsdPreviewSurface`` on ``outputs:surface`` (a viewer fallback, without wrinkles). Only
+    nodes stock USD defines (with Ruga's definitions discovered), so a stock usdchecker passes it."""
     from pxr import Sdf, UsdShade
 
     mname = f"ruga_{preset}"
     material_block = dict(spec.get("material") or {})
-    unmapped = sorted(k for k in material_block if k not in PXRSURFACE_INPUTS)
     doc = (f"Ruga preset '{preset}': {spec.get('description', '')} Generated by tools/ruga usdshade from "
            "shaders/presets.json and the compiled shaders: do not edit. Pref and st are bound from the mesh's "
-           "primvars:Pref and primvars:st by name (lockgeom = 0).")
+           f"primvars:Pref and primvars:st by name (lockgeom = 0). RenderMan: {mname}{PRMAN_SUFFIX}.usda adds "
+           "the PxrSurface.")
     stage = _new_stage(path, doc)
     mat = UsdShade.Material.Define(stage, f"/{mname}")
-    mat.GetPrim().SetDocumentation(doc + (f" Not mapped to PxrSurface: {', '.join(unmapped)}." if unmapped else ""))
+    mat.GetPrim().SetDocumentation(doc)
     previous, prev_info = None, None
     for info in infos:
         name = info["name"]
@@ -219,23 +244,50 @@ def write_material(preset: str, spec: dict[str, Any], infos: list[dict[str, Any]
                     src = previous.CreateOutput(out, sdf_type(prev_params[out]["type"]))
                     sh.CreateInput(inp, sdf_type(params[inp]["type"])).ConnectToSource(src)
         previous, prev_info = sh, info
-    last_out = {p["name"]: p for p in prev_info["parameters"] if p["output"]}
-    pxr_surface = UsdShade.Shader.Define(stage, f"/{mname}/PxrSurface")
-    pxr_surface.SetShaderId("PxrSurface")
-    if "bump_normal" in last_out:
-        bump = previous.CreateOutput("bump_normal", sdf_type(last_out["bump_normal"]["type"]))
-        pxr_surface.CreateInput("bumpNormal", sdf_type("normal")).ConnectToSource(bump)
     preview = UsdShade.Shader.Define(stage, f"/{mname}/PreviewSurface")
     preview.SetShaderId("UsdPreviewSurface")
     for key, value in material_block.items():
-        if key in PXRSURFACE_INPUTS:
-            n, t = PXRSURFACE_INPUTS[key]
-            pxr_surface.CreateInput(n, sdf_type(t)).Set(_usd_value(t, value))
         if key in PREVIEW_INPUTS:
             n, t = PREVIEW_INPUTS[key]
             preview.CreateInput(n, sdf_type(t)).Set(_usd_value(t, value))
-    mat.CreateSurfaceOutput("ri").ConnectToSource(pxr_surface.CreateOutput("out", Sdf.ValueTypeNames.Token))
     mat.CreateSurfaceOutput().ConnectToSource(preview.CreateOutput("surface", Sdf.ValueTypeNames.Token))
+    stage.SetDefaultPrim(mat.GetPrim())
+    return _save(stage, path)
+
+
+def write_prman_layer(preset: str, spec: dict[str, Any], last: dict[str, Any], material_file: str,
+                      path: str) -> str:
+    """RenderMan's look of the preset: the Material of ``material_file`` referenced, with a ``PxrSurface`` on
+    ``outputs:ri:surface`` fed by the last layer: ``bump_normal`` -> bumpNormal and the bump-to-roughness,
+    ``roughness`` -> specularRoughness, ``anisotropy`` -> specularAnisotropy, ``aniso_direction`` ->
+    specularAnisotropyDirection (docs/b2r.md). PxrSurface is defined by RenderMan's plugins (hdPrman), so
+    this layer passes a usdchecker only where they are installed."""
+    from pxr import Sdf, UsdShade
+
+    mname = f"ruga_{preset}"
+    material_block = dict(spec.get("material") or {})
+    unmapped = sorted(k for k in material_block if k not in PXRSURFACE_INPUTS)
+    doc = (f"Ruga preset '{preset}' for RenderMan: {os.path.basename(material_file)} with a PxrSurface on "
+           "outputs:ri:surface (bump normal and bump-to-roughness from the Ruga network). Generated by "
+           "tools/ruga usdshade: do not edit." + (f" Not mapped to PxrSurface: {', '.join(unmapped)}." if unmapped else ""))
+    stage = _new_stage(path, doc)
+    mat = UsdShade.Material.Define(stage, f"/{mname}")
+    mat.GetPrim().GetReferences().AddReference("./" + os.path.basename(material_file))
+    last_shader = UsdShade.Shader(stage.GetPrimAtPath(f"/{mname}/{last['name']}"))
+    outs = {p["name"]: p for p in last["parameters"] if p["output"]}
+    surf = UsdShade.Shader.Define(stage, f"/{mname}/PxrSurface")
+    surf.SetShaderId("PxrSurface")
+    linked = set()
+    for out, (inp, t) in PXRSURFACE_LINKS.items():
+        if out in outs:
+            src = last_shader.CreateOutput(out, sdf_type(outs[out]["type"]))
+            surf.CreateInput(inp, sdf_type(t)).ConnectToSource(src)
+            linked.add(inp)
+    for key, value in material_block.items():
+        if key in PXRSURFACE_INPUTS and PXRSURFACE_INPUTS[key][0] not in linked:
+            n, t = PXRSURFACE_INPUTS[key]
+            surf.CreateInput(n, sdf_type(t)).Set(_usd_value(t, value))
+    mat.CreateSurfaceOutput("ri").ConnectToSource(surf.CreateOutput("out", Sdf.ValueTypeNames.Token))
     stage.SetDefaultPrim(mat.GetPrim())
     return _save(stage, path)
 
@@ -267,18 +319,36 @@ def write_binding_example(material_file: str, scene: str, path: str) -> str:
     return _save(stage, path)
 
 
-def generate(out_dir: str, shaders: list[str]) -> list[str]:
-    _pxr()
+def _infos(shaders: list[str]) -> list[dict[str, Any]]:
+    """The shaders' interfaces in network order (wrinkles before the layers they feed)."""
     from .harness import LAYER_LINKS
     from .info import query
     from .mtlx import network_order
+
+    return network_order([query(s) for s in shaders], LAYER_LINKS)
+
+
+def generate_definitions(defs_dir: str, shaders: list[str]) -> list[str]:
+    """``<defs_dir>/<id>.usda`` per shader, its source assets relative to the .oso it was read from."""
+    _pxr()
+    os.makedirs(defs_dir, exist_ok=True)
+    return [write_definition(info, os.path.join(defs_dir, f"{info['name']}.usda"), info["path"])
+            for info in _infos(shaders)]
+
+
+def generate(out_dir: str, shaders: list[str]) -> list[str]:
+    """The preset materials, their RenderMan layers and the bound elbow into ``out_dir``."""
+    _pxr()
+    from .harness import LAYER_LINKS
     from .presets import load_presets
 
-    infos = network_order([query(s) for s in shaders], LAYER_LINKS)
+    infos = _infos(shaders)
     os.makedirs(out_dir, exist_ok=True)
-    written = [write_definitions(infos, os.path.join(out_dir, DEFS_FILE))]
+    written = []
     for preset, spec in load_presets().items():
-        written.append(write_material(preset, spec, infos, LAYER_LINKS, os.path.join(out_dir, f"ruga_{preset}.usda")))
+        mat = write_material(preset, spec, infos, LAYER_LINKS, os.path.join(out_dir, f"ruga_{preset}.usda"))
+        written += [mat, write_prman_layer(preset, spec, infos[-1], mat,
+                                           os.path.join(out_dir, f"ruga_{preset}{PRMAN_SUFFIX}.usda"))]
     skin = os.path.join(out_dir, "ruga_skin.usda")
     # the example binds the elbow next to the output folder (scenes/elbow.usda for scenes/materials)
     elbow = os.path.join(os.path.dirname(out_dir), "elbow.usda")
@@ -290,107 +360,120 @@ def generate(out_dir: str, shaders: list[str]) -> list[str]:
 
 
 # ------------------------------------------------------------------------------------------------- check
-def register_definitions(defs_path: str) -> list[str]:
-    """Register every Shader prim of a definitions layer with the Sdr registry (source type osl)."""
-    from pxr import Sdr, Usd, UsdShade
-
-    stage = Usd.Stage.Open(defs_path)
-    ids = []
-    for prim in stage.GetPseudoRoot().GetChildren():
-        if not prim.IsA(UsdShade.Shader):
-            continue
-        ident = UsdShade.Shader(prim).GetShaderId() or prim.GetName()
-        Sdr.Registry().AddDiscoveryResult(Sdr.NodeDiscoveryResult(
-            ident, Sdr.Version(1, 0), prim.GetName(), "", "usda", "osl", defs_path, defs_path))
-        ids.append(ident)
-    return ids
+def discovery_env(defs_dir: str) -> dict[str, str]:
+    """The environment under which stock USD's filesystem discovery finds the definitions in ``defs_dir``
+    (what ruga-env.sh sets): ``defs_dir`` appended to the search paths, ``usda`` to the extensions; USD before
+    25.05 reads the ``PXR_NDR_`` names."""
+    env = {}
+    for kind in ("SDR", "NDR"):
+        paths = [d for d in os.environ.get(f"PXR_{kind}_FS_PLUGIN_SEARCH_PATHS", "").split(os.pathsep) if d]
+        exts = [e for e in os.environ.get(f"PXR_{kind}_FS_PLUGIN_ALLOWED_EXTS", "").split(":") if e]
+        env[f"PXR_{kind}_FS_PLUGIN_SEARCH_PATHS"] = os.pathsep.join(paths + [os.path.abspath(defs_dir)])
+        env[f"PXR_{kind}_FS_PLUGIN_ALLOWED_EXTS"] = ":".join(exts + ([] if "usda" in exts else ["usda"]))
+    return env
 
 
-def check(paths: list[str], defs_path: str, shaders: list[str]) -> tuple[list[str], list[str]]:
-    """Validate; return (report lines, failures)."""
-    _pxr()
-    from pxr import Ar, Sdr, Usd, UsdShade, UsdUtils
+#: run in a fresh interpreter with nothing of Ruga's imported: Sdr's own discovery, usdchecker's own rules
+_STOCK_CHECK = r"""
+import json, sys
+from pxr import Sdr, UsdUtils
+out = {"nodes": {}, "files": {}}
+for ident in json.loads(sys.argv[1]):
+    n = Sdr.Registry().GetShaderNodeByIdentifier(ident)
+    if n is not None and n.IsValid():
+        out["nodes"][ident] = {
+            "impl": n.GetResolvedImplementationURI(),
+            "inputs": {k: str(n.GetShaderInput(k).GetTypeAsSdfType().GetSdfType()) for k in n.GetShaderInputNames()},
+            "outputs": {k: str(n.GetShaderOutput(k).GetTypeAsSdfType().GetSdfType()) for k in n.GetShaderOutputNames()}}
+for path in sys.argv[2:]:
+    c = UsdUtils.ComplianceChecker(verbose=False)
+    c.CheckCompliance(path)
+    out["files"][path] = {"failed": c.GetFailedChecks(), "errors": c.GetErrors(), "warnings": c.GetWarnings()}
+print(json.dumps(out))
+"""
 
-    from .info import query
 
+def stock_check(paths: list[str], defs_dir: str, idents: list[str]) -> dict[str, Any]:
+    """Sdr discovery and usdchecker's rules (``UsdUtils.ComplianceChecker``) in a fresh interpreter whose only
+    Ruga-specific input is :func:`discovery_env`: what a studio's stock tools see."""
+    env = dict(os.environ, PYTHONPATH=bpy_site_packages(), **discovery_env(defs_dir))
+    proc = subprocess.run([sys.executable, "-c", _STOCK_CHECK, json.dumps(idents), *paths], capture_output=True,
+                          text=True, env=env)
+    if proc.returncode != 0:
+        raise RugaError(f"the usdchecker run failed: {proc.stderr.strip().splitlines()[-1:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def check(paths: list[str], defs_dir: str, shaders: list[str]) -> tuple[list[str], list[str]]:
+    """Validate the definitions against the .oso and the materials with usdchecker's rules; return (report
+    lines, failures). Only ``PxrSurface`` in the RenderMan layers is excused (RenderMan defines it)."""
+    infos = _infos(shaders)
+    got = stock_check(paths, defs_dir, [i["name"] for i in infos])
     report, failures = [], []
-    ids = register_definitions(defs_path)
-    for s in shaders:
-        info = query(s)
-        node = Sdr.Registry().GetShaderNodeByIdentifierAndType(info["name"], "osl")
+    for info in infos:
+        node = got["nodes"].get(info["name"])
         if node is None:
-            failures.append(f"{defs_path}: no definition of {info['name']} registered")
+            failures.append(f"{defs_dir}: Sdr discovers no valid node {info['name']}")
             continue
         want_in = {p["name"]: str(sdf_type(p["type"])) for p in info["parameters"] if not p["output"]}
         want_out = {p["name"]: str(sdf_type(p["type"])) for p in info["parameters"] if p["output"]}
-        got_in = {n: str(node.GetShaderInput(n).GetTypeAsSdfType().GetSdfType()) for n in node.GetShaderInputNames()}
-        got_out = {n: str(node.GetShaderOutput(n).GetTypeAsSdfType().GetSdfType()) for n in node.GetShaderOutputNames()}
-        if (got_in, got_out) != (want_in, want_out):
-            failures.append(f"{defs_path}: the definition of {info['name']} differs from {info['path']} "
-                            f"(inputs {sorted(set(got_in.items()) ^ set(want_in.items()))}, "
-                            f"outputs {sorted(set(got_out.items()) ^ set(want_out.items()))})")
-        impl = node.GetResolvedImplementationURI()
-        if os.path.realpath(impl or "") != os.path.realpath(info["path"]):
-            failures.append(f"{defs_path}: info:osl:sourceAsset of {info['name']} resolves to {impl!r}, "
-                            f"not {info['path']}")
+        if (node["inputs"], node["outputs"]) != (want_in, want_out):
+            failures.append(f"{defs_dir}: the definition of {info['name']} differs from {info['path']} "
+                            f"(inputs {sorted(set(node['inputs'].items()) ^ set(want_in.items()))}, "
+                            f"outputs {sorted(set(node['outputs'].items()) ^ set(want_out.items()))})")
+        elif os.path.realpath(node["impl"] or "") != os.path.realpath(info["path"]):
+            failures.append(f"{defs_dir}: {info['name']}'s source asset resolves to {node['impl']!r}, not {info['path']}")
         else:
             report.append(f"definition {info['name']}: {len(want_in)} inputs, {len(want_out)} outputs match "
-                          f"{os.path.basename(info['path'])}; sourceAsset resolves to it")
+                          f"{os.path.basename(info['path'])}; its source asset resolves to it")
     for path in paths:
-        checker = UsdUtils.ComplianceChecker(verbose=False)
-        checker.CheckCompliance(path)
-        stage = Usd.Stage.Open(path)
-        excused = []
-        for f in checker.GetFailedChecks():
+        res, excused = got["files"][path], []
+        for f in res["failed"]:
             m = re.match(r"Shader <([^>]+)> has invalid shader node", f)
-            prim = stage.GetPrimAtPath(m.group(1)) if m else None
-            ident = UsdShade.Shader(prim).GetShaderId() if prim else None
-            if ident in EXTERNAL_NODES:
-                excused.append(f"{m.group(1)} ({ident}: {EXTERNAL_NODES[ident]})")
+            if m and m.group(1).endswith("/PxrSurface") and path.endswith(PRMAN_SUFFIX + ".usda"):
+                excused.append(f"{m.group(1)} ({EXTERNAL_NODES['PxrSurface']})")
             else:
                 failures.append(f"{path}: {f}")
-        failures += [f"{path}: {e}" for e in checker.GetErrors()]
-        shaders_checked = [p.GetPath() for p in stage.Traverse() if p.IsA(UsdShade.Shader)
-                           and UsdShade.Shader(p).GetShaderId() in ids]
-        report.append(f"usdchecker rules pass: {path} ({len(shaders_checked)} Ruga shader(s) type-checked"
-                      + (f"; unverified here: {', '.join(excused)}" if excused else "") + ")")
-        for w in checker.GetWarnings():
-            report.append(f"  warning: {w}")
+        failures += [f"{path}: {e}" for e in res["errors"]]
+        report.append(f"usdchecker rules pass: {path}" + (f" (unverified here: {', '.join(excused)})" if excused else ""))
+        report += [f"  warning: {w}" for w in res["warnings"]]
     return report, failures
 
 
 def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    p.description = "Write UsdShade networks (shader definitions, one Material per preset) and validate them."
+    p.description = ("Write UsdShade networks (one Material per preset, its RenderMan layer, one shader definition "
+                     "per shader) and validate them with Sdr's discovery and usdchecker's rules.")
     p.add_argument("shaders", nargs="*", help="shader names or .oso paths (default: every shader built)")
-    p.add_argument("--out", default=MATERIALS_DIR, help="output folder (default: scenes/materials)")
+    p.add_argument("--out", default=MATERIALS_DIR, help="materials folder (default: scenes/materials)")
+    p.add_argument("--definitions", default=None,
+                   help="shader definitions folder, <id>.usda each (default: <build>/usd/shaders)")
+    p.add_argument("--definitions-only", action="store_true", help="write the definitions, not the materials")
     p.add_argument("--check", action="store_true", help="validate instead of writing (usdchecker rules)")
     p.add_argument("--write-and-check", action="store_true", help="write, then validate what was written")
     return p
 
 
 def run(args: argparse.Namespace) -> int:
-    from .paths import available_shaders
+    from .paths import available_shaders, build_dir
 
     shaders = args.shaders or available_shaders()
     if not shaders:
         raise RugaError("no shaders built yet: run 'cmake --build build'")
-    # the resolver's search path (info:osl:sourceAsset = @<name>.oso@), before anything resolves an asset
-    _pxr()
-    from pxr import Ar
-
-    dirs = sorted({os.path.dirname(os.path.abspath(os.path.join(shader_build_dir(), s + ".oso")
-                                                    if not s.endswith(".oso") else s)) for s in shaders})
-    extra = [d for d in os.environ.get("PXR_AR_DEFAULT_SEARCH_PATH", "").split(os.pathsep) if d]
-    Ar.DefaultResolver.SetDefaultSearchPath(dirs + extra)
+    shaders = [s if s.endswith(".oso") or os.sep in s else os.path.join(shader_build_dir(), s + ".oso")
+               for s in shaders]
     out = os.path.abspath(args.out)
+    defs = os.path.abspath(args.definitions or os.path.join(build_dir(), "usd", "shaders"))
     if not args.check:
-        for path in generate(out, shaders):
+        written = generate_definitions(defs, shaders)
+        if not args.definitions_only:
+            written += generate(out, shaders)
+        for path in written:
             print(f"wrote {path}")
     if args.check or args.write_and_check:
-        defs = os.path.join(out, DEFS_FILE)
-        if not os.path.isfile(defs):
-            raise RugaError(f"{defs}: no shader definitions (run 'tools/ruga usdshade' first)")
-        paths = sorted(os.path.join(out, f) for f in os.listdir(out) if f.endswith(".usda") and f != DEFS_FILE)
+        missing = [s for s in shaders if not os.path.isfile(os.path.join(defs, os.path.basename(s)[:-4] + ".usda"))]
+        if missing:
+            raise RugaError(f"{defs}: no shader definitions of {', '.join(missing)} (run 'tools/ruga usdshade' first)")
+        paths = sorted(os.path.join(out, f) for f in os.listdir(out) if f.endswith(".usda"))
         report, failures = check(paths, defs, shaders)
         for line in report:
             print(line)

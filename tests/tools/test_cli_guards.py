@@ -8,10 +8,15 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 
+import numpy as np
 import pytest
 
 from clihelp import REPO, SCENES, ruga
+
+sys.path.insert(0, os.path.join(REPO, "tools"))
+from rugakit.exrio import read_exr  # noqa: E402
 
 PLANE = os.path.join(SCENES, "plane_uniaxial_compress.usda")
 ELBOW = os.path.join(SCENES, "elbow.usda")
@@ -117,3 +122,38 @@ def test_res_is_w_or_w_h_everywhere(tmp_path):
     proc = ruga("render", PLANE, "--shader", "ruga_wrinkles", "--output", "height", "--res", "16", "16", "16",
                 "-o", str(out))
     assert proc.returncode == 1 and "expected W [H]" in proc.stderr, proc.stderr
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--micro", "--param", "micro.rho=1"], "shader ruga_microstructure has no parameter 'rho'"),
+    (["--micro", "--param", "skin.rho=1"], "this render has no layer 'skin' (layers: ruga_wrinkles, ruga_microstructure)"),
+    (["--micro", "--param", "nope=1"], "no layer of this render (ruga_wrinkles, ruga_microstructure) has a parameter 'nope'"),
+    (["--param", "cell_density=100"], "shader ruga_wrinkles has no parameter 'cell_density'"),
+    (["--micro", "--param", "micro.cell_density=-5"], "parameter cell_density must lie in"),
+])
+def test_layer_parameters_are_checked(tmp_path, args, needle):
+    out = tmp_path / "b.png"
+    proc = ruga("render", ELBOW, "--beauty", "--res", "8", *args, "-o", str(out))
+    err = proc.stderr.strip().splitlines()
+    assert proc.returncode == 1 and len(err) == 1 and needle in err[0], proc.stderr
+    assert os.listdir(tmp_path) == []
+
+
+def test_each_layer_of_a_beauty_render_is_tunable(tmp_path):
+    """--param reaches the microstructure layer of `render --beauty --micro`, by name or as micro.NAME, and
+    LAYER.NAME reaches that layer only: cell_density changes the picture, the same value for the wrinkles'
+    (absent) parameter is refused above."""
+    def beauty(name, *params):
+        out = tmp_path / f"{name}.png"
+        cmd = ["render", ELBOW, "--beauty", "--micro", "--camera", "inside_close", "--res", "48", "--spp", "1",
+               "--no-denoise"]
+        for p in params:
+            cmd += ["--param", p]
+        proc = ruga(*cmd, "-o", str(out))
+        assert proc.returncode == 0, proc.stderr
+        return read_exr(str(out.with_suffix(".exr")))
+
+    base = beauty("base", "micro.cell_density=300")
+    same = np.abs(beauty("plain", "cell_density=300") - base).max()  # the unqualified name reaches that layer
+    changed = np.abs(beauty("dense", "micro.cell_density=3000") - base).max()
+    assert same < 1e-6 < 1e-2 < changed, (same, changed)

@@ -81,7 +81,7 @@ def test_perturbed_reference_fails_with_junit_and_html(tmp_path):
     write_exr(str(d / "ref" / "tension.exr"), ref)
     proc, out = _regress(tmp_path, d)
     assert proc.returncode == 1, proc.stdout
-    assert "FAIL wrinkles_plane: plane.tension" in proc.stdout and "idiff" in proc.stdout
+    assert "FAIL wrinkles_plane: plane.tension" in proc.stderr and "idiff" in proc.stderr
     assert _junit(out / "junit.xml") == {"plane.height": "ok", "plane.tension": "failure",
                                          "plane.roughness": "ok", "plane.bump_normal": "ok"}
     html = (out / "report.html").read_text()

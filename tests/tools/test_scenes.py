@@ -59,7 +59,7 @@ def test_check_reports_missing_and_changed(tmp_path: Path) -> None:
     assert set(bad) == {f"{n}.usda" for n in S.COMMITTED} - {"plane_rest.usda"}
 
 
-@pytest.mark.parametrize("name", list(S.COMMITTED))
+@pytest.mark.parametrize("name", list(S.REFERENCE))
 def test_scene_structure(repo: Path, name: str) -> None:
     """The USD contract of every committed scene, checked with pxr directly."""
     from pxr import Usd, UsdGeom
@@ -102,7 +102,7 @@ def test_scene_structure(repo: Path, name: str) -> None:
         assert samples == list(range(1, 26)) and (stage.GetStartTimeCode(), stage.GetEndTimeCode()) == (1, 25)
 
 
-@pytest.mark.parametrize("name", list(S.COMMITTED))
+@pytest.mark.parametrize("name", list(S.REFERENCE))
 def test_camera_frames_mesh(repo: Path, name: str) -> None:
     """Every point of the mesh at the first, middle and last frame projects inside the image and clip range."""
     sd = read_stage(scene_path(repo, name))
@@ -122,6 +122,39 @@ def test_camera_frames_mesh(repo: Path, name: str) -> None:
         assert (np.abs(y) < 0.5 * cam["vertical_aperture"]).all()
         # and it is not lost in the frame: the mesh spans over half the image one way
         assert max(np.ptp(x) / cam["horizontal_aperture"], np.ptp(y) / cam["vertical_aperture"]) > 0.5
+
+
+@pytest.mark.parametrize("scene, views", [("elbow", S.ELBOW_VIEWS), ("face", S.FACE_VIEWS)])
+def test_named_views(repo: Path, scene: str, views) -> None:
+    """Each named view is a camera /World/Cameras/<name> at its eye, looking at its target (its -Z along the
+    view, its +Y in the vertical plane, up), with its lens on the 36 mm back and its frame; the target is in
+    front of it and projects onto the image centre."""
+    sd = read_stage(scene_path(repo, scene))
+    cams = {c["name"]: c for c in sd.cameras}
+    for v in views:
+        cam = cams[v.name]
+        m = cam["transform"]  # row vectors: rows 0-2 the camera's axes, row 3 its position
+        d = np.subtract(v.target, v.eye) / np.linalg.norm(np.subtract(v.target, v.eye))
+        np.testing.assert_allclose(m[3, :3], v.eye, atol=1e-6)
+        np.testing.assert_allclose(-m[2, :3], d, atol=1e-5)
+        assert abs(m[0, 2]) < 1e-6 and m[1, 2] > 0  # no roll: the camera's x is horizontal, its y points up
+        assert cam["focal_length"] / cam["horizontal_aperture"] == pytest.approx(v.lens / 36.0, rel=1e-6)
+        assert cam["frame"] == v.frame and cam["path"] == f"/World/Cameras/{v.name}" and cam["doc"]
+    assert sd.camera["path"] == "/World/Camera"  # the default camera is unchanged
+
+
+def test_face_layer(repo: Path) -> None:
+    """scenes/face.usda: the ICT face with its painted regions as a Catmull-Clark surface, frames 1-40."""
+    from pxr import Usd, UsdGeom
+
+    stage = Usd.Stage.Open(scene_path(repo, "face"))
+    assert UsdGeom.GetStageUpAxis(stage) == "Z" and UsdGeom.GetStageMetersPerUnit(stage) == 1.0
+    assert (stage.GetStartTimeCode(), stage.GetEndTimeCode()) == (1, 40)
+    head = UsdGeom.Mesh(stage.GetPrimAtPath("/World/Head"))
+    assert head.GetSubdivisionSchemeAttr().Get() == "catmullClark"
+    api = UsdGeom.PrimvarsAPI(head.GetPrim())
+    assert api.GetPrimvar("region") and api.GetPrimvar("region2") and api.GetPrimvar("Pref")
+    assert head.GetPointsAttr().GetTimeSamples()[:2] == [1.0, 2.0]
 
 
 def plane_errors(res: dict, ref: dict) -> float:

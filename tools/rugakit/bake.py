@@ -18,14 +18,19 @@ import re
 import sys
 from typing import Any
 
+from .camera import check_camera_args, pick_camera, view_frame
+from .colour import DATA_TAGS
 from .errors import RugaError
+from .progress import note, track
 
 
 def add_common_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments shared by ``bake`` and ``render``."""
     p.add_argument("scene", help="a .usda/.usdc/.usd file, or the name of a scene in scenes/ (e.g. elbow)")
     p.add_argument("--frame", type=float, default=None, help="time code of the deformed pose (default: start)")
-    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="set a shader parameter")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="set a shader parameter: every layer that has NAME (render --beauty --micro has two), or "
+                        "one layer with LAYER.NAME=VALUE (LAYER: wrinkles, micro, or a shader name)")
     p.add_argument("--preset", help="apply a named preset (explicit --param values override it)")
     p.add_argument(
         "--subdivision",
@@ -151,22 +156,73 @@ def warn_unread(iface: Any, params: dict[str, Any], explicit: dict[str, Any]) ->
                   file=sys.stderr)
 
 
-def prepare(args: argparse.Namespace, shader: str) -> tuple[Any, dict[str, Any], Any, str]:
-    """Validate everything cheap before the renderer starts: shader, parameters, scene, rest pose."""
+#: short names of the layers of a multi-layer render, for ``--param LAYER.NAME=VALUE``
+LAYER_ALIASES = {"wrinkles": "ruga_wrinkles", "micro": "ruga_microstructure", "microstructure": "ruga_microstructure"}
+
+
+def route_params(items: list[str], ifaces: list[Any]) -> dict[str, list[str]]:
+    """``--param`` items per layer: ``NAME=VALUE`` to every layer with that parameter, ``LAYER.NAME=VALUE`` (a
+    shader name or an alias of :data:`LAYER_ALIASES`) to that layer alone. A name no layer has is an error
+    (a single layer's own message, which lists its parameters)."""
+    by_name = {i.name: i for i in ifaces}
+    routed: dict[str, list[str]] = {i.name: [] for i in ifaces}
+    for item in items:
+        key, sep, value = item.partition("=")
+        layer, dot, pname = key.strip().rpartition(".")
+        if dot:
+            target = by_name.get(layer) or by_name.get(LAYER_ALIASES.get(layer, ""))
+            if target is None:
+                raise RugaError(f"--param {item}: this render has no layer '{layer}' (layers: "
+                                f"{', '.join(by_name)})")
+            routed[target.name].append(f"{pname}{sep}{value}")
+            continue
+        hits = [i for i in ifaces if key.strip() in i.inputs] or ifaces[:1]
+        if len(ifaces) > 1 and key.strip() not in hits[0].inputs:
+            raise RugaError(f"--param {item}: no layer of this render ({', '.join(by_name)}) has a parameter "
+                            f"'{key.strip()}'")
+        for i in hits:
+            routed[i.name].append(item)
+    return routed
+
+
+def layer_params(args: argparse.Namespace, ifaces: list[Any]) -> list[dict[str, Any]]:
+    """Each layer's values: its part of the preset, then its ``--param`` values (route_params), held to the
+    metadata unless ``--no-param-check``; a value its mode does not read is named once (warn_unread)."""
+    from .presets import preset_params
+
+    routed = route_params(args.param, ifaces)
+    out = []
+    for iface in ifaces:
+        params: dict[str, Any] = {}
+        if args.preset:
+            params.update({k: iface.coerce(k, v) for k, v in preset_params(iface.name, args.preset).items()})
+        explicit = iface.parse_params(routed[iface.name], check=not args.no_param_check)
+        params.update(explicit)
+        warn_unread(iface, params, explicit)
+        out.append(params)
+    return out
+
+
+def prepare(args: argparse.Namespace, shader: str,
+            extra: tuple[str, ...] = ()) -> tuple[Any, dict[str, Any], Any, str]:
+    """Validate everything cheap before the renderer starts: shaders, parameters, scene, camera, rest pose.
+    Returns the main shader's interface and values, the stage and the scene path; ``args.layers`` holds every
+    layer's (interface, values), the ``extra`` shaders' after the main one (a multi-layer render)."""
     from .harness import ShaderInterface
     from .paths import resolve_scene
-    from .presets import preset_params
     from .usdmesh import read_stage, rest_frame_warning
 
-    iface = ShaderInterface.load(shader)
-    params: dict[str, Any] = {}
-    if args.preset:
-        params.update({k: iface.coerce(k, v) for k, v in preset_params(iface.name, args.preset).items()})
-    explicit = iface.parse_params(args.param, check=not args.no_param_check)
-    params.update(explicit)
-    warn_unread(iface, params, explicit)
+    ifaces = [ShaderInterface.load(s) for s in (shader, *extra)]
+    values = layer_params(args, ifaces)
+    args.layers = list(zip(ifaces, values))
+    iface, params = args.layers[0]
     scene = resolve_scene(args.scene)
     stage = read_stage(scene, args.frame)
+    if hasattr(args, "look_at"):  # a command that renders through a camera (rugakit.camera)
+        check_camera_args(args)
+        pick_camera(stage.cameras, args.camera, scene)  # an unknown name fails here, before anything renders
+        if view_frame(args, stage, scene):
+            stage = read_stage(scene, args.frame)
     if "Pref" in iface.inputs and not args.allow_static_rest and args.bind != "none":
         for md in stage.meshes:
             if md.rest_source.startswith("points") and not md.animated:
@@ -182,9 +238,22 @@ def prepare(args: argparse.Namespace, shader: str) -> tuple[Any, dict[str, Any],
     return iface, params, stage, scene
 
 
+def write_preview(path: str, data: Any) -> str:
+    """An 8-bit preview of baked data, on the contact sheets' scale (sheet.display_data: 1/max|value|, signed data
+    centred on grey), written atomically."""
+    from PIL import Image
+
+    from .sheet import display_data, save_image
+
+    tiles, _ = display_data([data])
+    save_image(Image.fromarray(tiles[0]), path)
+    return path
+
+
 def metadata(iface: Any, scene: str, frame: float | None, output: str, params: dict[str, Any]) -> dict[str, str]:
     """Provenance written into every EXR (no paths or times, so repeated runs give identical bytes)."""
     return {
+        **DATA_TAGS,  # data, not colour: no viewer converts it (a beauty render replaces the tag)
         "ruga:shader": iface.name,
         "ruga:scene": os.path.basename(scene),
         "ruga:frame": "start" if frame is None else repr(float(frame)),
@@ -204,6 +273,9 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
                                     "the frame number. Frames whose outputs exist are skipped: an interrupted run "
                                     "resumes where it stopped")
     p.add_argument("--force", action="store_true", help="with --frames: re-bake frames whose outputs exist")
+    p.add_argument("--png", action="store_true",
+                   help="also write an 8-bit PNG preview beside each EXR, on the contact sheets' scale (1/max|value|, "
+                        "signed data centred on grey); the EXR stays the data")
     p.add_argument("--udim", metavar="TILES",
                    help="bake UDIM tiles into one file each: 'auto' (the tiles the UVs touch), 1001,1002 or "
                         "1001-1012; output names hold the <UDIM> token for the tile number")
@@ -237,8 +309,11 @@ def run(args: argparse.Namespace) -> int:
                 meta = metadata(iface, scene, frame, name, params)
                 if args.udim:
                     meta["ruga:udim"] = str(tile)
-                write_exr(out, session.bake(name, width, height, tile), meta)
+                data = session.bake(name, width, height, tile)
+                write_exr(out, data, meta)
                 print(out)
+                if args.png:
+                    print(write_preview(os.path.splitext(out)[0] + ".png", data))
 
     if not args.frames:
         bake_frame(args.frame, outputs)
@@ -249,12 +324,11 @@ def run(args: argparse.Namespace) -> int:
         if "#" not in path:
             raise RugaError(f"-o {name}={path}: with --frames, output names need #### for the frame number")
     frames = parse_frames(args.frames, stage.start, stage.end)
-    for i, f in enumerate(frames, 1):
+    for f in track(frames, "bake", "frame", lambda f: f"frame {f:g}"):
         paths = [(name, frame_path(path, f)) for name, path in outputs]
         if not args.force and all(os.path.exists(tile_path(p, t)) for _, p in paths for t in tiles):
-            print(f"ruga bake: [{i}/{len(frames)}] frame {f:g}: done already, skipped", file=sys.stderr)
+            note("bake", f"frame {f:g}: done already, skipped")
             continue
-        print(f"ruga bake: [{i}/{len(frames)}] frame {f:g}", file=sys.stderr, flush=True)
         session.set_points(read_stage(scene, f))
         bake_frame(f, paths)
     return 0

@@ -39,6 +39,7 @@ import numpy as np
 from .atomic import atomic_output
 from .errors import RugaError
 from .paths import INCLUDE_DIR, SCENES_DIR, build_dir
+from .scenes import ELBOW_VIEWS, FACE_VIEWS
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 PLANE = os.path.join(SCENES_DIR, "plane_uniaxial_compress.usda")
@@ -90,13 +91,11 @@ class Bench:
         if view == "plane":  # looking straight down; 0.06 m of the 0.07 x 0.1 m compressed plane: filled
             s.look_at((0.0, 0.0, 0.1), (0.0, 0.0, 0.0), self.res, self.res, lens=60.0)
         elif view == "face":  # the demo's view of the ICT face (forehead and eye corner)
-            from .demo import FACE_EYE, FACE_TARGET
 
-            s.look_at(FACE_EYE, FACE_TARGET, self.res, self.res, lens=70.0)
+            s.look_at(FACE_VIEWS[0].eye, FACE_VIEWS[0].target, self.res, self.res, lens=FACE_VIEWS[0].lens)
         else:
-            from .demo import ELBOW_EYE, ELBOW_TARGET
 
-            s.look_at(ELBOW_EYE, ELBOW_TARGET, self.res, self.res)
+            s.look_at(ELBOW_VIEWS[0].eye, ELBOW_VIEWS[0].target, self.res, self.res)
 
     # --------------------------------------------------------------------------------------- materials
     def _material(self, build: Callable[[Any, Any], Any]) -> None:
@@ -265,7 +264,7 @@ def _displacement(bench: Bench, res: int, spp: int) -> dict[str, Any]:
                     mod.use_adaptive_subdivision = True
                     mod.adaptive_space = "PIXEL"
                     mod.adaptive_pixel_size = 1.0
-            s.look_at(*_elbow_view(), res, res)
+            s.look_at(ELBOW_VIEWS[0].eye, ELBOW_VIEWS[0].target, res, res)
             sc.render.use_stamp_memory = True
             png = os.path.join(os.environ.get("RUGA_BENCH_KEEP", tmp), f"{mode}.png")
             t = time.perf_counter()
@@ -283,12 +282,6 @@ def _displacement(bench: Bench, res: int, spp: int) -> dict[str, Any]:
         result["image_rmse"] = float(np.sqrt(np.mean((a - b) ** 2)))
         result["image_mean"] = float(np.mean(b))
     return result
-
-
-def _elbow_view() -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-    from .demo import ELBOW_EYE, ELBOW_TARGET
-
-    return ELBOW_EYE, ELBOW_TARGET
 
 
 def _peak_memory(exr: str) -> float | None:

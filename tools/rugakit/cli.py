@@ -17,6 +17,9 @@ from typing import Any, Callable
 from . import __version__
 from .errors import RugaError
 
+#: the modules requirements/eval.txt adds (the tests and the evaluation tools), absent from a runtime-only build
+EVAL_MODULES = {"skimage", "scipy", "pyrtools", "cma", "matplotlib", "pytest"}
+
 # subcommand -> (module, one-line summary)
 COMMANDS: dict[str, tuple[str, str]] = {
     "oslc": ("oslc", "compile an OSL shader (oslc-compatible; uses a real oslc's options)"),
@@ -74,6 +77,13 @@ def main(argv: list[str] | None = None) -> int:
     except RugaError as exc:
         print(f"ruga {name}: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except ModuleNotFoundError as exc:
+        if (exc.name or "").split(".")[0] not in EVAL_MODULES:
+            raise
+        print(f"ruga {name}: error: needs the evaluation tools ({exc.name} is not installed): configure with "
+              "-DRUGA_EVAL_TOOLS=ON (the default preset: cmake --preset default), which adds "
+              "requirements/eval.txt to build/venv", file=sys.stderr)
+        return 1
     except BrokenPipeError:  # `ruga info X | head`
         sys.stderr.close()
         return 0

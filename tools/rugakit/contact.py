@@ -9,15 +9,17 @@ Default: the tension map <stretch, compression, 0> of the elbow, rendered throug
 from __future__ import annotations
 
 import argparse
-import sys
 
 from .bake import add_common_arguments, parse_frames, parse_res, prepare
+from .camera import add_camera_arguments, apply_camera
 from .errors import RugaError
+from .progress import track
 
 
 def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.description = __doc__.splitlines()[0].split(": ", 1)[1]
     add_common_arguments(p)
+    add_camera_arguments(p)
     p.add_argument("--shader", default="ruga_wrinkles", help="shader (default ruga_wrinkles)")
     p.add_argument("--output", default="tension", help="shader output (default tension)")
     p.add_argument("--frames", default="1:25:4", help="frames: A:B[:STEP], A,B,C or all (default 1:25:4)")
@@ -46,10 +48,9 @@ def run(args: argparse.Namespace) -> int:
     session.load_stage(stage, args.subdivision, args.subdiv_levels, args.bind, args.rest_attribute)
     session.set_shader(iface, params)
     if not args.bake:
-        session.set_camera(stage.camera, w, h)
+        apply_camera(session, stage, args, w, h)
     tiles, labels = [], []
-    for i, f in enumerate(frames, 1):
-        print(f"ruga contact: [{i}/{len(frames)}] frame {f:g}", file=sys.stderr, flush=True)
+    for f in track(frames, "contact", "frame", lambda f: f"frame {f:g}"):
         session.set_points(read_stage(scene, f))
         data = session.bake(args.output, w, h) if args.bake else session.render_output(args.output, w, h, 1)
         tiles.append(to_display(data, args.scale))

@@ -21,7 +21,11 @@
 - ``fig6_folds.png``: folds over the shortening (3-40 %), the skin preset's Gabor option against its phasor folds,
   as shaded relief and a height profile across the folds;
 - ``folds_phasor.png``: the phasor folds beside the Gabor option and Blender's Gabor Texture (its value, and its
-  phase through the same profile) on the same patch, with each one's envelope coefficient of variation.
+  phase through the same profile) on the same patch, with each one's envelope coefficient of variation;
+- ``quickstart_face.png``: the README quickstart's close-up of the face (``ruga render face --beauty --camera
+  eye_corner``);
+- ``presets/<preset>.png``: one thumbnail per preset of shaders/presets.json (wrinkles and microstructure on the
+  elbow's ``inside`` view at full bend), the README's gallery and ``tools/ruga presets NAME``.
 
 ``--quick`` halves resolutions and samples. ``--publish DIR`` also copies the README's images into DIR.
 """
@@ -32,7 +36,6 @@ import argparse
 import json
 import os
 import shutil
-import sys
 import time
 from typing import Any
 
@@ -40,10 +43,13 @@ import numpy as np
 
 from .errors import RugaError
 from .paths import DATA_DIR, SCENES_DIR
+from .progress import note, track
+from .scenes import ELBOW_VIEWS, FACE_VIEWS
 
-#: A view of the inside of the elbow's bend (the compressed side faces the arc's centre, +x).
-ELBOW_EYE = (0.17, -0.08, 0.03)
-ELBOW_TARGET = (0.035, 0.0, 0.0)
+#: The scenes' named views (rugakit.scenes, the cameras under /World/Cameras): the inside of the elbow's bend,
+#: its 2.5 cm close-up, and the face's eye corner.
+ELBOW_VIEW, ELBOW_CLOSE = ELBOW_VIEWS
+FACE_VIEW = FACE_VIEWS[0]
 ELBOW_SUN = (0.0, 0.5, -0.85)  # travelling down the arm's axis: the folds' crests catch it
 SKIN_FALLBACK = {"base_color": [0.8, 0.52, 0.42], "roughness": 0.4, "subsurface_weight": 0.15,
                  "subsurface_radius": [1.0, 0.35, 0.2], "subsurface_scale": 0.002}
@@ -52,17 +58,12 @@ MATERIALS = ("skin", "leather", "rubber", "gold")
 FACE = os.path.join(DATA_DIR, "ict_face", "ict_face_expressions.usdc")
 #: Its painted skin regions (tools/ruga facemask; data/ict_face/README.md): eye corners, cheeks, forehead.
 FACE_REGIONS = os.path.join(os.path.dirname(FACE), "ict_face_regions.usda")
-#: A 10 cm close-up of the right eye corner (the face's +x side), the forehead above it and the cheek below:
-#: about 0.3 mm per pixel at 320 px, so the 2.6 mm crow's feet are resolved.
-FACE_EYE = (0.155, -0.30, 0.075)
-FACE_TARGET = (0.04, -0.08, 0.04)
-FACE_LENS = 70.0
 FACE_SUN = (-0.3, 0.45, -0.84)  # from above, grazing the forehead: horizontal lines catch it
 FACE_FRAMES = ((1.0, "neutral"), (7.0, "surprise"), (30.0, "smile"))
 
 
 def _log(msg: str) -> None:
-    print(f"ruga demo: {msg}", file=sys.stderr, flush=True)
+    note("demo", msg)
 
 
 def _material(preset: str) -> dict[str, Any]:
@@ -105,7 +106,7 @@ def fig1(session: Any, wrinkles: Any, out: str, w: int, h: int, spp: int) -> str
         else:
             params.update({k: wrinkles.coerce(k, v) for k, v in extra.items()})
         session.set_beauty([(wrinkles, params)], _material("skin"), sun_direction=ELBOW_SUN, sun_strength=3.0)
-        session.look_at(ELBOW_EYE, ELBOW_TARGET, w, h)
+        session.look_at(ELBOW_VIEW.eye, ELBOW_VIEW.target, w, h, lens=ELBOW_VIEW.lens)
         tmp = os.path.join(out, f".fig1_{len(tiles)}.png")
         session.render_beauty(tmp, w, h, spp)
         tiles.append((np.asarray(Image.open(tmp).convert("RGB")), label))
@@ -129,7 +130,7 @@ def bend_sequence(session: Any, wrinkles: Any, scene: str, out: str, w: int, h: 
     os.makedirs(seq_dir, exist_ok=True)
     session.set_beauty([(wrinkles, _wrinkle_params(wrinkles, "skin"))], _material("skin"),
                        sun_direction=ELBOW_SUN, sun_strength=3.0)
-    session.look_at(ELBOW_EYE, ELBOW_TARGET, w, h)
+    session.look_at(ELBOW_VIEW.eye, ELBOW_VIEW.target, w, h, lens=ELBOW_VIEW.lens)
     images = []
     for i, f in enumerate(frames, 1):
         _log(f"bend sequence [{i}/{len(frames)}] frame {f:g}")
@@ -177,10 +178,9 @@ def fig2(session: Any, out: str, w: int, h: int, spp: int) -> str:
     from .sheet import contact_sheet, save_image
 
     tiles, labels = [], []
-    eye = tuple(0.25 * e + 0.75 * t for e, t in zip(ELBOW_EYE, ELBOW_TARGET))  # ~2.5 cm wide: cells of 8 px
     for label, micro in (("mesostructure: dynamic wrinkles", False), ("+ microstructure (pores, furrows)", True)):
         session.set_beauty(_layers(session, "skin", micro), _material("skin"), sun_direction=ELBOW_SUN, sun_strength=3.0)
-        session.look_at(eye, ELBOW_TARGET, w, h)
+        session.look_at(ELBOW_CLOSE.eye, ELBOW_CLOSE.target, w, h, lens=ELBOW_CLOSE.lens)
         tmp = os.path.join(out, f".fig2_{len(tiles)}.png")
         session.render_beauty(tmp, w, h, spp * 2, denoise=False)  # the denoiser would wipe the pores out
         tiles.append(np.asarray(Image.open(tmp).convert("RGB")))
@@ -403,7 +403,7 @@ def fig4(session: Any, out: str, w: int, h: int, spp: int) -> str:
         _log(f"Fig. 4: {preset}")
         session.set_beauty(_layers(session, preset, True), _material(preset), sun_direction=ELBOW_SUN,
                            sun_strength=3.0)
-        session.look_at(ELBOW_EYE, ELBOW_TARGET, w, h)
+        session.look_at(ELBOW_VIEW.eye, ELBOW_VIEW.target, w, h, lens=ELBOW_VIEW.lens)
         tmp = os.path.join(out, f".fig4_{preset}.png")
         session.render_beauty(tmp, w, h, spp)
         tiles.append(np.asarray(Image.open(tmp).convert("RGB")))
@@ -411,6 +411,26 @@ def fig4(session: Any, out: str, w: int, h: int, spp: int) -> str:
     path = os.path.join(out, "fig4_materials.png")
     save_image(contact_sheet(tiles, list(MATERIALS), 4, "Material response presets (paper Fig. 4)"), path)
     return path
+
+
+def preset_thumbnails(session: Any, out: str, w: int, h: int, spp: int) -> list[str]:
+    """``presets/<preset>.png``: every preset's wrinkles and microstructure on the elbow's inside view."""
+    from PIL import Image
+
+    from .presets import load_presets
+
+    folder = os.path.join(out, "presets")
+    os.makedirs(folder, exist_ok=True)
+    paths = []
+    for preset in load_presets():
+        session.set_beauty(_layers(session, preset, True), _material(preset), sun_direction=ELBOW_SUN,
+                           sun_strength=3.0)
+        session.look_at(ELBOW_VIEW.eye, ELBOW_VIEW.target, w, h, lens=ELBOW_VIEW.lens)
+        path = os.path.join(folder, f"{preset}.png")
+        session.render_beauty(path, w, h, spp)
+        Image.open(path).convert("RGB").save(path, optimize=True)
+        paths.append(path)
+    return paths
 
 
 def fig5_face(out: str, w: int, h: int, spp: int) -> str:
@@ -445,13 +465,13 @@ def fig5_face(out: str, w: int, h: int, spp: int) -> str:
         session.set_points(read_stage(scene, f))
         for key, layers in (("without", []), ("with", [(wr, params)])):
             session.set_beauty(layers, _material("skin_forehead"), sun_direction=FACE_SUN, sun_strength=3.0)
-            session.look_at(FACE_EYE, FACE_TARGET, w, h, lens=FACE_LENS)
+            session.look_at(FACE_VIEW.eye, FACE_VIEW.target, w, h, lens=FACE_VIEW.lens)
             tmp = os.path.join(out, f".fig5_{key}_{int(f)}.png")
             session.render_beauty(tmp, w, h, spp)
             rows[key].append(np.asarray(Image.open(tmp).convert("RGB")))
             os.unlink(tmp)
         session.set_shader(wr, {})
-        session.look_at(FACE_EYE, FACE_TARGET, w, h, lens=FACE_LENS)
+        session.look_at(FACE_VIEW.eye, FACE_VIEW.target, w, h, lens=FACE_VIEW.lens)
         rows["tension"].append(to_display(session.render_output("tension", w, h, 4), 2.0))
     tiles, labels = [], []
     for key, text in (("without", ""), ("with", " + Ruga"), ("tension", ": tension")):
@@ -610,6 +630,57 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     return p
 
 
+def quickstart_face(out: str) -> list[str]:
+    """The README quickstart's last command as a user types it, into ``quickstart_face.png``."""
+    from . import render
+
+    path = os.path.join(out, "quickstart_face.png")
+    parser = argparse.ArgumentParser()
+    render.build_parser(parser)
+    render.run(parser.parse_args(["face", "--beauty", "--camera", "eye_corner", "--res", "384", "-o", path]))
+    return [path]
+
+
+def _steps(args: argparse.Namespace, out: str, session: Any, wrinkles: Any, scene: str) -> list[tuple[str, Any]]:
+    """The demo's figures in order: (what, a function returning the paths it wrote)."""
+    from .paths import available_shaders
+    from .usdmesh import read_stage
+
+    k = 2 if args.quick else 1
+    frames = [1.0, 4.0, 7.0, 10.0, 13.0, 16.0, 19.0, 22.0, 24.0, 25.0]
+    steps: list[tuple[str, Any]] = [
+        ("Fig. 1: elbow without / with wrinkles", lambda: [fig1(session, wrinkles, out, 480 // k, 360 // k, 32 // k)]),
+        ("tension map over the bend", lambda: [tension_sheet(session, wrinkles, scene, out, 200 // k, 200 // k, frames)]),
+        ("bend sequence", lambda: list(bend_sequence(session, wrinkles, scene, out, 320 // k, 240 // k, 16 // k,
+                                                     [float(f) for f in range(1, 26, 2)]))),
+    ]
+    if "ruga_microstructure" in available_shaders():
+        def at_full_bend() -> None:
+            session.set_points(read_stage(scene, 25))
+
+        steps += [
+            ("Fig. 2: layers", lambda: (at_full_bend(), [fig2(session, out, 400 // k, 300 // k, 32 // k)])[1]),
+            ("Fig. 4: materials", lambda: [fig4(session, out, 280 // k, 210 // k, 24 // k)]),
+            ("preset thumbnails", lambda: preset_thumbnails(session, out, 200 // k, 150 // k, 16 // k)),
+            # each of these starts its own Session, which resets Blender's data: run them after the shared one
+            ("Fig. 3: composition stages", lambda: [fig3(out, 256 // k)]),
+            ("Fig. 3b: the fitted presets beside their exemplars", lambda: [exemplar_sheet(out)]),
+            ("the skin fits measured and not shipped", lambda: [fit_candidates_sheet(out)]),
+        ]
+    steps += [
+        ("rho x omega sweep", lambda: [sweep(out, 160 // k)]),
+        ("Fig. 6: folds over the shortening", lambda: [fig6_folds(out, 192 // k)]),
+        ("phasor folds against Gabor sums", lambda: [folds_phasor(out, 256 // k)]),
+        ("folds on a curved compression field", lambda: [folds_curved(out, 512 // k)]),
+    ]
+    if os.path.exists(FACE):
+        steps.append(("Fig. 5: the face", lambda: [fig5_face(out, 320 // k, 320 // k, 8 // k)]))
+        steps.append(("the quickstart's close-up", lambda: quickstart_face(out)))
+    else:
+        _log(f"Fig. 5 skipped: {FACE} is not here")
+    return steps
+
+
 def run(args: argparse.Namespace) -> int:
     from .harness import Session, ShaderInterface
     from .paths import build_dir
@@ -618,55 +689,20 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.time()
     out = os.path.abspath(args.out or os.path.join(build_dir(), "demo"))
     os.makedirs(out, exist_ok=True)
-    k = 2 if args.quick else 1
     scene = os.path.join(SCENES_DIR, "elbow.usda")
     wrinkles = ShaderInterface.load("ruga_wrinkles")
     session = Session(threads=args.threads)
     session.load_stage(read_stage(scene, 25))
-    written = []
-    _log("Fig. 1: elbow without / with wrinkles")
-    written.append(fig1(session, wrinkles, out, 480 // k, 360 // k, 32 // k))
-    _log("tension map over the bend")
-    frames = [1.0, 4.0, 7.0, 10.0, 13.0, 16.0, 19.0, 22.0, 24.0, 25.0]
-    written.append(tension_sheet(session, wrinkles, scene, out, 200 // k, 200 // k, frames))
-    _log("bend sequence")
-    gif, seq = bend_sequence(session, wrinkles, scene, out, 320 // k, 240 // k, 16 // k,
-                             [float(f) for f in range(1, 26, 2)])
-    written += [gif, seq]
-    from .paths import available_shaders
-
-    micro = "ruga_microstructure" in available_shaders()
-    if micro:
-        session.set_points(read_stage(scene, 25))
-        _log("Fig. 2: layers")
-        written.append(fig2(session, out, 400 // k, 300 // k, 32 // k))
-        _log("Fig. 4: materials")
-        written.append(fig4(session, out, 280 // k, 210 // k, 24 // k))
-    # each of these starts its own Session, which resets Blender's data: run them after the shared one
-    if micro:
-        _log("Fig. 3: composition stages")
-        written.append(fig3(out, 256 // k))
-        _log("Fig. 3b: the fitted presets beside their exemplars")
-        written.append(exemplar_sheet(out))
-        _log("the skin fits measured and not shipped")
-        written.append(fit_candidates_sheet(out))
-    _log("rho x omega sweep")
-    written.append(sweep(out, 160 // k))
-    _log("Fig. 6: folds over the shortening")
-    written.append(fig6_folds(out, 192 // k))
-    _log("phasor folds against Gabor sums")
-    written.append(folds_phasor(out, 256 // k))
-    _log("folds on a curved compression field")
-    written.append(folds_curved(out, 512 // k))
-    if os.path.exists(FACE):
-        written.append(fig5_face(out, 320 // k, 320 // k, 8 // k))
-    else:
-        _log(f"Fig. 5 skipped: {FACE} is not here")
+    written: list[str] = []
+    steps = _steps(args, out, session, wrinkles, scene)
+    for _, step in track(steps, "demo", "figure", lambda s: s[0]):
+        written += step()
     if args.publish:
-        os.makedirs(args.publish, exist_ok=True)
         for path in written:
             if path.endswith((".png", ".gif")):
-                shutil.copyfile(path, os.path.join(args.publish, os.path.basename(path)))
+                dst = os.path.join(args.publish, os.path.relpath(path, out))
+                os.makedirs(os.path.dirname(dst), exist_ok=True)
+                shutil.copyfile(path, dst)
     for path in written:
         print(path)
     _log(f"done in {time.time() - t0:.0f} s")

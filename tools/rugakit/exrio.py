@@ -27,7 +27,10 @@ def write_exr(path: str, data: np.ndarray, metadata: dict[str, str] | None = Non
     spec.attribute("compression", "zip")
     spec.attribute("DateTime", "")  # an empty value stops OpenEXR stamping the time: same command, same bytes
     for k, v in (metadata or {}).items():
-        spec.attribute(k, str(v))
+        if isinstance(v, tuple):  # a float array, e.g. the OpenEXR standard chromaticities (float[8])
+            spec.attribute(k, oiio.TypeDesc(f"float[{len(v)}]"), tuple(float(x) for x in v))
+        else:
+            spec.attribute(k, str(v))
     with atomic_output(path) as tmp:
         out = oiio.ImageOutput.create(tmp)
         if out is None:

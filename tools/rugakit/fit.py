@@ -39,6 +39,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from .errors import RugaError
+from .progress import note, track
 
 DEFAULT_SHADER = "ruga_microstructure"
 DEFAULT_OUTPUT = "micro_height"
@@ -622,7 +623,7 @@ def read_start(path: str, iface: Any) -> dict[str, Any]:
 
 
 def _progress(msg: str) -> None:
-    print(f"ruga fit: {msg}", file=sys.stderr, flush=True)
+    note("fit", msg)
 
 
 def restart_start(dims: int, seed: int, restart: int) -> list[float]:
@@ -724,7 +725,9 @@ def run_fit(fs: FitSetup, generations: int, popsize: int | None, sigma0: float, 
             opts["popsize"] = popsize
         es = cma.CMAEvolutionStrategy(xr, sigma0, opts)
         g = 0
-        while g < generations and not es.stop():
+        for _ in track(range(generations), "fit", "generation", lambda i: f"{tag}generation"):
+            if es.stop():
+                break
             us = [list(map(float, u)) for u in es.ask()]
             entries = batch([(fs.params(u), u) for u in us], f"{tag}generation {g + 1}/{generations}")
             es.tell(us, [e["loss"] for e in entries])

@@ -22,6 +22,7 @@ outputs under OSL. Everything here runs inside one process, so many bakes share 
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 from dataclasses import dataclass, field
@@ -277,8 +278,9 @@ class BeautyMixin:
         cam.data.clip_start, cam.data.clip_end = dist * 1e-3, dist * 100
 
     def render_beauty(self, path_png: str, width: int, height: int, spp: int = 16,
-                      view: str = "AgX", denoise: bool = True) -> np.ndarray:
-        """Render the lit image: a scene-linear EXR beside an sRGB-display PNG; returns the linear RGBA."""
+                      view: str = "AgX", denoise: bool = True, display: str = "sRGB") -> np.ndarray:
+        """Render the lit image: a PNG through the OpenColorIO ``display`` and ``view`` (of the config Blender
+        read, ``$OCIO`` or its own) and the scene-linear RGBA, returned."""
         import tempfile
 
         bpy = self.bpy
@@ -292,8 +294,8 @@ class BeautyMixin:
         if denoise:
             with silenced(self.quiet):  # choosing a denoiser probes the GPU libraries, which complain
                 sc.cycles.denoiser = "OPENIMAGEDENOISE"
+        sc.display_settings.display_device = display
         sc.view_settings.view_transform = view
-        sc.display_settings.display_device = "sRGB"
         with silenced(self.quiet):
             bpy.ops.render.render(write_still=False)
         check_interrupt()
@@ -311,9 +313,21 @@ class BeautyMixin:
             sc.render.image_settings.color_depth = "32"
             result.save_render(exr, scene=sc)
             data = read_exr(exr)
-        sc.view_settings.view_transform = "Standard"
+        _neutral_view(sc)
         sc.cycles.use_denoising = False
         return data
+
+
+def _neutral_view(sc: Any) -> None:
+    """Blender's Standard view (no tone mapping) for what is not a beauty image, or the config's Raw; a studio
+    config ($OCIO) with neither keeps its default view (the EXRs are scene-linear whatever the view)."""
+    for view in ("Standard", "Raw"):
+        try:
+            sc.view_settings.view_transform = view
+            sc.view_settings.look = "None"
+            return
+        except TypeError:  # not a view of this config's display
+            continue
 
 
 _INTERRUPTED = False
@@ -371,8 +385,7 @@ class Session(BeautyMixin):
         sc.render.threads_mode = "FIXED" if threads else "AUTO"
         if threads:
             sc.render.threads = threads
-        sc.view_settings.view_transform = "Standard"
-        sc.view_settings.look = "None"
+        _neutral_view(sc)
         self.objects: list[Any] = []
         self.material = None
         self.bind = "param"
@@ -634,6 +647,7 @@ class Session(BeautyMixin):
         cam = bpy.data.objects.new("ruga_camera", cam_data)
         sc.collection.objects.link(cam)
         sc.camera = cam
+        sc.render.use_border = sc.render.use_crop_to_border = False
         if camera:
             m = np.asarray(camera["transform"], dtype=np.float64).T  # USD row vectors -> column vectors
             from mathutils import Matrix
@@ -645,6 +659,8 @@ class Session(BeautyMixin):
             cam_data.sensor_fit = "HORIZONTAL"
             cam_data.sensor_width = 36.0
             cam_data.lens = 36.0 * focal / aperture
+            if camera.get("projection") == "orthographic":  # apertures in tenths of a scene unit (UsdGeomCamera)
+                cam_data.type, cam_data.ortho_scale = "ORTHO", aperture / 10.0
             near, far = camera.get("clipping_range") or (0.001, 1000.0)
             cam_data.clip_start, cam_data.clip_end = float(near), float(far)
         else:
@@ -656,6 +672,23 @@ class Session(BeautyMixin):
             cam.location = (centre[0], centre[1], hi[2] + dist)
             cam.rotation_euler = (0.0, 0.0, 0.0)
             cam_data.clip_start, cam_data.clip_end = dist * 1e-3, dist * 10 + size * 10
+
+    def frame_camera(self, fov: float | None = None, ortho: float | None = None,
+                     crop: tuple[float, float, float, float] | None = None) -> None:
+        """Adjust the current camera: ``fov`` a horizontal field of view in degrees (perspective), ``ortho`` an
+        orthographic view ``ortho`` scene units wide, ``crop`` the region (x0, y0, x1, y1) of the frame, in
+        fractions from the top-left corner, rendered at the full frame's pixel scale (the image is that region)."""
+        cam, r = self.scene.camera.data, self.scene.render
+        if fov is not None:
+            cam.type, cam.sensor_fit = "PERSP", "HORIZONTAL"
+            cam.lens = 0.5 * cam.sensor_width / math.tan(math.radians(fov) / 2)
+        if ortho is not None:
+            cam.type, cam.ortho_scale = "ORTHO", ortho
+        if crop is not None:
+            x0, y0, x1, y1 = crop
+            r.use_border = r.use_crop_to_border = True
+            r.border_min_x, r.border_max_x = x0, x1
+            r.border_min_y, r.border_max_y = 1.0 - y1, 1.0 - y0  # Blender's border counts from the bottom
 
     def render_output(self, output: str, width: int, height: int, spp: int = 1) -> np.ndarray:
         """Render one output through the camera as data; return (H, W, C) float32, row 0 at the top."""

@@ -9,9 +9,11 @@ import os
 from typing import Any
 
 from .errors import RugaError
-from .paths import SHADER_SOURCE_DIR
+from .paths import REPO_ROOT, SHADER_SOURCE_DIR
 
 PRESETS_FILE = os.path.join(SHADER_SOURCE_DIR, "presets.json")
+#: each preset's thumbnail, drawn by ``ruga demo`` (presets/<name>.png) and published here
+THUMBNAIL_DIR = os.path.join(REPO_ROOT, "docs", "images", "presets")
 
 
 def load_presets(path: str = PRESETS_FILE) -> dict[str, Any]:
@@ -58,6 +60,9 @@ def describe(name: str, preset: dict[str, Any], ifaces: dict[str, Any], full: bo
     lines = [f"{name:<14} {mode:<24} {_first_sentence(str(preset.get('description', '')))}"]
     if not full:
         return lines
+    thumb = os.path.join(THUMBNAIL_DIR, f"{name}.png")
+    if os.path.isfile(thumb):
+        lines.append(f"  thumbnail: {thumb}")
     for shader, values in preset.items():
         if shader not in ifaces or not isinstance(values, dict):
             continue

@@ -56,13 +56,13 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
 from .atomic import atomic_output
 from .bake import check_output_dir
 from .errors import RugaError
 from .exrio import read_exr, write_exr
 from .paths import REPO_ROOT, build_dir, oiio_tool
+from .progress import note, track
 
 #: the ``tools/ruga`` command every entry runs, as a user would
 RUGA = os.path.join(REPO_ROOT, "tools", "ruga")
@@ -390,11 +390,11 @@ def run(args: argparse.Namespace) -> int:
     scale = args.thresh_scale or float(os.environ.get("RUGA_TEST_THRESH_SCALE", "1"))
     update = args.update or os.environ.get("RUGA_UPDATE_REFS") == "1"
     cases: list[Case] = []
-    for spec_dir, spec in tqdm(specs, desc="regress", unit="spec", disable=len(specs) < 2):
+    for spec_dir, spec in track(specs, "regress", "spec", lambda s: os.path.basename(s[0])):
         mine = run_spec(spec_dir, spec, out, scale, update)
         cases += mine
         for c in mine:
-            print(f"  {'ok  ' if c.ok else 'FAIL'} {c.spec}: {c.name}" + ("" if c.ok else f": {c.failure or c.error}"))
+            note("regress", f"{'ok  ' if c.ok else 'FAIL'} {c.spec}: {c.name}" + ("" if c.ok else f": {c.failure or c.error}"))
     junit = write_junit(args.junit or os.path.join(out, "junit.xml"), cases)
     failed = sum(not c.ok for c in cases)
     print(f"{len(cases) - failed} passed, {failed} failed; junit: {junit}")

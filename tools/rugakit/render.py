@@ -16,10 +16,14 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 
 import numpy as np
 
 from .bake import add_common_arguments, check_output_dir, metadata, parse_res, prepare
+from .camera import add_camera_arguments, apply_camera
+from .colour import add_colour_arguments, use_config
+from .colour import resolve as resolve_colour
 from .errors import RugaError
 from .harness import write_exr
 
@@ -27,6 +31,8 @@ from .harness import write_exr
 def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.description = __doc__.splitlines()[0].split(": ", 1)[1]
     add_common_arguments(p)
+    add_camera_arguments(p)
+    add_colour_arguments(p)
     p.add_argument("--shader", default="ruga_wrinkles", help="a shader built by the project, or the path of any .oso")
     p.add_argument("--output", help="the shader output to render as data (not with --beauty)")
     p.add_argument("--beauty", action="store_true", help="render the lit material instead of a data output")
@@ -38,11 +44,11 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--sun-strength", type=float, default=3.0, help="beauty: key light strength")
     p.add_argument("--env", default="studio.exr", help="beauty: Blender studio HDRI name (studio.exr, forest.exr...)")
     p.add_argument("--env-strength", type=float, default=0.6, help="beauty: environment strength")
-    p.add_argument("--view", default="AgX", help="beauty: OpenColorIO view transform for the PNG (AgX, Standard)")
     p.add_argument("--no-denoise", action="store_true", help="beauty: keep the render noise (for measurements)")
     p.add_argument("--res", type=int, nargs="+", default=[512], metavar=("W", "H"),
                    help="image size W [H] (H defaults to W; default: %(default)s)")
-    p.add_argument("--spp", type=int, default=1, help="samples per pixel (1: pixel centres, box filter)")
+    p.add_argument("--spp", type=int, default=None,
+                   help="samples per pixel (default: 1 for data, pixel centres through a box filter; 16 for --beauty)")
     p.add_argument("-o", dest="out", required=True, metavar="FILE", help="output .exr (or .png: writes both)")
     return p
 
@@ -77,26 +83,15 @@ def _floats(text: str, what: str) -> list[float]:
 
 def run_beauty(args: argparse.Namespace) -> int:
     """The lit material through the camera."""
-    from .harness import ShaderInterface, Session
-    from .presets import load_presets, preset_params
+    from .harness import Session
+    from .presets import load_presets
 
     w, h = args.res
     if not args.out.lower().endswith(".png"):
         raise RugaError(f"-o {args.out}: a beauty render is written as .png (with a linear .exr beside it)")
-    iface, params, stage, scene = prepare(args, args.shader)
-    layers = [(iface, params)]
-    if args.micro:
-        micro = ShaderInterface.load("ruga_microstructure")
-        mparams = {}
-        if args.preset:
-            mparams.update({k: micro.coerce(k, v) for k, v in preset_params(micro.name, args.preset).items()})
-        for item in args.param:  # --param values reach every layer that has that parameter
-            k, _, v = item.partition("=")
-            if k in micro.inputs:
-                mparams[k] = micro.coerce(k, v)
-                if not args.no_param_check:
-                    micro.check_value(k, mparams[k], f"--param {item}")
-        layers.append((micro, mparams))
+    colour = resolve_colour(args)
+    iface, params, stage, scene = prepare(args, args.shader, ("ruga_microstructure",) if args.micro else ())
+    layers = args.layers  # --param NAME=V reaches every layer that has NAME; LAYER.NAME=V one layer
     material = dict(load_presets().get(args.preset or "skin", {}).get("material", {}))
     for item in args.material:
         k, sep, v = item.partition("=")
@@ -107,15 +102,17 @@ def run_beauty(args: argparse.Namespace) -> int:
     sun = _floats(args.sun, "--sun")
     if len(sun) != 3:
         raise RugaError(f"--sun {args.sun}: expected x,y,z")
+    print(f"ruga: note: {colour.describe()}", file=sys.stderr)
+    use_config(colour)
     session = Session(threads=args.threads, quiet=not args.verbose)
     session.load_stage(stage, args.subdivision, args.subdiv_levels, args.bind, args.rest_attribute)
     session.set_beauty(layers, material, environment=args.env, env_strength=args.env_strength,
                        sun_strength=args.sun_strength, sun_direction=tuple(sun), b2r=not args.no_b2r)
-    session.set_camera(stage.camera, w, h)
-    data = session.render_beauty(args.out, w, h, args.spp, view=args.view, denoise=not args.no_denoise)
+    apply_camera(session, stage, args, w, h)
+    data = session.render_beauty(args.out, w, h, args.spp, view=colour.view, display=colour.display,
+                                 denoise=not args.no_denoise)
     base = os.path.splitext(args.out)[0]
-    meta = metadata(iface, scene, args.frame, "beauty", params)
-    meta["oiio:ColorSpace"] = "lin_rec709"
+    meta = dict(metadata(iface, scene, args.frame, "beauty", params), **colour.exr_tags())
     write_exr(base + ".exr", data[..., :3], meta)
     print(args.out)
     print(base + ".exr")
@@ -126,6 +123,8 @@ def run(args: argparse.Namespace) -> int:
     from .harness import Session
 
     w, h = args.res = parse_res(args.res)
+    if args.spp is None:
+        args.spp = 16 if args.beauty else 1
     if args.spp < 1:
         raise RugaError(f"--spp {args.spp}: at least 1")
     check_output_dir(args.out)
@@ -141,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
     session = Session(threads=args.threads, quiet=not args.verbose)
     session.load_stage(stage, args.subdivision, args.subdiv_levels, args.bind, args.rest_attribute)
     session.set_shader(iface, params)
-    session.set_camera(stage.camera, w, h)
+    apply_camera(session, stage, args, w, h)
     data = session.render_output(args.output, w, h, args.spp)
     write_exr(base + ".exr", data, metadata(iface, scene, args.frame, args.output, params))
     print(base + ".exr")

@@ -105,6 +105,35 @@ class SceneMesh:
         )
 
 
+@dataclass(frozen=True)
+class View:
+    """A named camera view kept with a scene (``/World/Cameras/<name>``; ``ruga render --camera NAME``)."""
+
+    name: str
+    eye: tuple[float, float, float]  # scene units, Z up
+    target: tuple[float, float, float]
+    lens: float  # mm on a 36 mm wide back (horizontal field of view 2 atan(18 / lens))
+    frame: float  # the frame the view is meant for (customData ruga:frame)
+    doc: str
+
+
+#: The elbow's views: the inside of the bend at its full 120° (the compressed side faces the arc's centre, +x),
+#: and a 2.5 cm close-up of it where the microstructure's cells are 8 px at 320 px.
+ELBOW_VIEWS = (
+    View("inside", (0.17, -0.08, 0.03), (0.035, 0.0, 0.0), 50.0, 25.0,
+         "The inside of the bend at 120 degrees, about 10 cm across: the folds across the compression."),
+    View("inside_close", (0.06875, -0.02, 0.0075), (0.035, 0.0, 0.0), 50.0, 25.0,
+         "A 2.5 cm close-up of the inside of the bend: the folds and the microstructure's cells."),
+)
+#: The ICT face's views: a 10 cm three-quarter close-up of the right eye corner (the face's +x side) with the
+#: forehead above it and the cheek below, about 0.3 mm per pixel at 320 px (the 2.6 mm crow's feet resolved).
+FACE_VIEWS = (
+    View("eye_corner", (0.155, -0.30, 0.075), (0.04, -0.08, 0.04), 70.0, 30.0,
+         "The right eye corner, forehead and cheek, three-quarter, 10 cm across, at the broad smile (frame 30): "
+         "crow's feet fan from the eye corner; frame 7 (surprise) shows the forehead lines."),
+)
+
+
 @dataclass
 class Scene:
     """One reference scene: meshes, time range, camera view and the analytic description."""
@@ -116,7 +145,11 @@ class Scene:
     end: float = 1.0
     view: str = "top"  # "top" (from +Z) or "side" (from -Y)
     layer_data: dict[str, Any] = field(default_factory=dict)
-    base: str | None = None  # sublayer this committed scene and only override each mesh's subdivisionScheme
+    base: str | None = None  # sublayer this layer (a path relative to scenes/) and only override each mesh's
+    #                          subdivisionScheme (``overrides``: prim path -> scheme; default: the meshes')
+    overrides: dict[str, str] = field(default_factory=dict)
+    views: tuple[View, ...] = ()  # named cameras under /World/Cameras
+    fps: float = FPS
 
     def all_points(self) -> np.ndarray:
         """Every deformed position over all frames (for camera framing)."""
@@ -521,13 +554,15 @@ def elbow() -> Scene:
     its length on an arc of radius Rb = L/angle, cross-sections stay circular and normal to the arc. A point
     at rest angle θ (distance y = R cos θ from the axis, towards the inside) has axial stretch
     (Rb − y)/Rb = 1 − R cos θ·angle/L and circumferential stretch 1 (rigid cross-sections)."""
-    return _elbow("elbow", 48, 40, "catmullClark")
+    scene = _elbow("elbow", 48, 40, "catmullClark")
+    scene.views = ELBOW_VIEWS
+    return scene
 
 
 def elbow_cage() -> Scene:
     """The elbow with subdivisionScheme none (the faceted cage): a layer over elbow.usda (sublayered)."""
     scene = _elbow("elbow_cage", 48, 40, "none")
-    scene.base = "elbow"
+    scene.base = "./elbow.usda"
     return scene
 
 
@@ -571,6 +606,16 @@ def sphere_squash() -> Scene:
     return Scene(name="sphere_squash", doc=sphere_squash.__doc__ or "", meshes=[mesh], start=1, end=2, view="side")
 
 
+def face() -> Scene:
+    """The ICT face (data/ict_face, MIT: scanned expression blend shapes, frames 1-40 at 24 fps; the
+    expressions' frames are in its README) with its painted skin regions, as a Catmull-Clark surface (the
+    cage-resolution head, smooth strain), and its named views. A layer over
+    ../data/ict_face/ict_face_regions.usda; the face has no analytic strain."""
+    return Scene(name="face", doc=face.__doc__ or "", meshes=[], start=1, end=40,
+                 base="../data/ict_face/ict_face_regions.usda", overrides={"/World/Head": "catmullClark"},
+                 views=FACE_VIEWS)
+
+
 SCENES: dict[str, Callable[[], Scene]] = {
     f.__name__: f
     for f in (
@@ -590,6 +635,7 @@ SCENES: dict[str, Callable[[], Scene]] = {
         twist,
         twist_fine,
         sphere_squash,
+        face,
     )
 }
 
@@ -637,15 +683,16 @@ def scene_text(scene: Scene) -> str:
     UsdGeom.SetStageMetersPerUnit(stage, 1.0)
     stage.SetStartTimeCode(scene.start)
     stage.SetEndTimeCode(scene.end)
-    stage.SetTimeCodesPerSecond(FPS)
-    stage.SetFramesPerSecond(FPS)
+    stage.SetTimeCodesPerSecond(scene.fps)
+    stage.SetFramesPerSecond(scene.fps)
     if scene.base:
-        layer.subLayerPaths.append(f"./{scene.base}.usda")
+        layer.subLayerPaths.append(scene.base)
         stage.SetDefaultPrim(stage.OverridePrim("/World"))
-        for m in scene.meshes:
-            over = stage.OverridePrim(f"/World/{m.name}")
+        for path, scheme in (scene.overrides or {f"/World/{m.name}": m.subdivision for m in scene.meshes}).items():
+            over = stage.OverridePrim(path)
             over.CreateAttribute("subdivisionScheme", Sdf.ValueTypeNames.Token, custom=False,
-                                 variability=Sdf.VariabilityUniform).Set(m.subdivision)
+                                 variability=Sdf.VariabilityUniform).Set(scheme)
+        _write_views(stage, scene.views)
         return layer.ExportToString()
     world = UsdGeom.Xform.Define(stage, "/World")
     stage.SetDefaultPrim(world.GetPrim())
@@ -689,13 +736,54 @@ def scene_text(scene: Scene) -> str:
     cam.CreateHorizontalApertureAttr(APERTURE)
     cam.CreateVerticalApertureAttr(APERTURE)
     cam.CreateClippingRangeAttr(Gf.Vec2f(*clip))
+    _write_views(stage, scene.views)
     return layer.ExportToString()
+
+
+def look_at_matrix(eye: tuple[float, float, float], target: tuple[float, float, float]) -> np.ndarray:
+    """The 4x4 camera-to-world transform (USD's row-vector convention) of a camera at ``eye`` looking at
+    ``target``: its -Z along the view, its +Y as near world +Z as the view allows (world +Y when looking
+    straight up or down)."""
+    e, f = np.asarray(eye, dtype=np.float64), np.asarray(target, dtype=np.float64) - np.asarray(eye, dtype=np.float64)
+    f /= np.linalg.norm(f)
+    up = np.array([0.0, 0.0, 1.0]) if abs(f[2]) < 0.999 else np.array([0.0, 1.0, 0.0])
+    right = np.cross(f, up)
+    right /= np.linalg.norm(right)
+    m = np.eye(4)
+    m[0, :3], m[1, :3], m[2, :3], m[3, :3] = right, np.cross(right, f), -f, e
+    return m
+
+
+def _write_views(stage: Any, views: tuple[View, ...]) -> None:
+    """Each view as a UsdGeomCamera ``/World/Cameras/<name>``: its look-at transform, its lens on the 36 mm
+    back (tenths of a scene unit), its frame in customData ``ruga:frame`` and its doc."""
+    from pxr import Gf, UsdGeom
+
+    if not views:
+        return
+    UsdGeom.Scope.Define(stage, "/World/Cameras")
+    for v in views:
+        cam = UsdGeom.Camera.Define(stage, f"/World/Cameras/{v.name}")
+        m = np.round(look_at_matrix(v.eye, v.target), 6)
+        cam.AddTransformOp().Set(Gf.Matrix4d(*m.ravel().tolist()))
+        cam.CreateProjectionAttr(UsdGeom.Tokens.perspective)
+        cam.CreateFocalLengthAttr(v.lens / 100.0)
+        cam.CreateHorizontalApertureAttr(APERTURE)
+        cam.CreateVerticalApertureAttr(APERTURE)
+        dist = float(np.linalg.norm(np.subtract(v.target, v.eye)))
+        cam.CreateClippingRangeAttr(Gf.Vec2f(round(dist * 1e-3, 6), round(dist * 100, 4)))
+        cam.GetPrim().SetCustomDataByKey("ruga:frame", float(v.frame))
+        cam.GetPrim().SetDocumentation(v.doc)
 
 
 #: Refinement-study scenes (~8 MB of text each): generated on demand (``ruga scenes --extra DIR``) or in
 #: memory by tests, never committed.
 EXTRA = ("elbow_fine", "twist_fine")
 COMMITTED = tuple(n for n in SCENES if n not in EXTRA)
+#: Committed scenes that are layers over real data (no analytic strain, their own time range and camera)
+DATA_LAYERS = ("face",)
+#: The analytic reference scenes
+REFERENCE = tuple(n for n in COMMITTED if n not in DATA_LAYERS)
 
 
 def write_scenes(out: str | Path, names: list[str] | tuple[str, ...] | None = None) -> list[Path]:

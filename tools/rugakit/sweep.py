@@ -16,11 +16,12 @@ import hashlib
 import json
 import os
 import shutil
-import sys
 from typing import Any
 
 from .bake import add_common_arguments, check_output_dir, parse_res, prepare, warn_unread
+from .camera import add_camera_arguments, apply_camera
 from .errors import RugaError
+from .progress import note, track
 
 
 def parse_axis(text: str) -> tuple[str, list[str]]:
@@ -35,6 +36,7 @@ def parse_axis(text: str) -> tuple[str, list[str]]:
 def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.description = __doc__.splitlines()[0].split(": ", 1)[1]
     add_common_arguments(p)
+    add_camera_arguments(p)
     p.add_argument("--shader", default="ruga_wrinkles", help="shader (default ruga_wrinkles)")
     p.add_argument("--output", default="height", help="output to show (default height)")
     p.add_argument("--x", default="rho=0.0001,0.0003,0.0006,0.001", help="column parameter NAME=v1,v2,...")
@@ -71,30 +73,27 @@ def sweep_tiles(args: argparse.Namespace) -> tuple[list[Any], list[str], int, st
     session = Session(threads=args.threads, quiet=not args.verbose)
     session.load_stage(stage, args.subdivision, args.subdiv_levels, args.bind, args.rest_attribute)
     if not args.bake:
-        session.set_camera(stage.camera, w, h)
+        apply_camera(session, stage, args, w, h)
     from .harness import read_exr, write_exr
 
     cache = args.out + ".tiles"
     os.makedirs(cache, exist_ok=True)
     tiles, labels = [], []
-    total = len(xvals) * len(yvals)
-    for j, yv in enumerate(yvals):
-        for i, xv in enumerate(xvals):
-            k = j * len(xvals) + i + 1
-            tile_params = dict(params, **{xname: iface.coerce(xname, xv), yname: iface.coerce(yname, yv)})
-            key = hashlib.sha256(json.dumps([iface.name, args.output, scene, args.frame, args.bake, w, h,
-                                             sorted(tile_params.items())], default=str).encode()).hexdigest()[:16]
-            tile_path = os.path.join(cache, f"tile_{key}.exr")
-            if os.path.exists(tile_path):
-                print(f"ruga sweep: [{k}/{total}] {xname}={xv} {yname}={yv} (cached)", file=sys.stderr, flush=True)
-                data = read_exr(tile_path)
-            else:
-                print(f"ruga sweep: [{k}/{total}] {xname}={xv} {yname}={yv}", file=sys.stderr, flush=True)
-                session.set_shader(iface, tile_params)
-                data = session.bake(args.output, w, h) if args.bake else session.render_output(args.output, w, h, 1)
-                write_exr(tile_path, data)
-            tiles.append(data)
-            labels.append(f"{xname}={xv}\n{yname}={yv}")
+    grid = [(xv, yv) for yv in yvals for xv in xvals]
+    for xv, yv in track(grid, "sweep", "tile", lambda t: f"{xname}={t[0]} {yname}={t[1]}"):
+        tile_params = dict(params, **{xname: iface.coerce(xname, xv), yname: iface.coerce(yname, yv)})
+        key = hashlib.sha256(json.dumps([iface.name, args.output, scene, args.frame, args.bake, w, h,
+                                         sorted(tile_params.items())], default=str).encode()).hexdigest()[:16]
+        tile_path = os.path.join(cache, f"tile_{key}.exr")
+        if os.path.exists(tile_path):
+            note("sweep", f"{xname}={xv} {yname}={yv} (cached)")
+            data = read_exr(tile_path)
+        else:
+            session.set_shader(iface, tile_params)
+            data = session.bake(args.output, w, h) if args.bake else session.render_output(args.output, w, h, 1)
+            write_exr(tile_path, data)
+        tiles.append(data)
+        labels.append(f"{xname}={xv}\n{yname}={yv}")
     title = f"{iface.name}.{args.output}  {scene.rsplit('/', 1)[-1]}" + (f"  preset {args.preset}" if args.preset else "")
     return tiles, labels, len(xvals), title
 

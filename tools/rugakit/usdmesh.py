@@ -113,9 +113,10 @@ class StageData:
     meters_per_unit: float
     start: float  # startTimeCode (0 when unauthored, as USD reports)
     end: float  # endTimeCode
-    camera: dict[str, Any] | None  # first UsdGeomCamera: path, transform (4x4, row vectors), lens, clipping
+    camera: dict[str, Any] | None  # the first UsdGeomCamera (rugakit.usdmesh._read_cameras), None without one
     notes: list[str] = field(default_factory=list)
     frame: float | None = None  # time code read; None = no time range: earliest sample / default value
+    cameras: list[dict[str, Any]] = field(default_factory=list)  # every camera: the scene's named views
 
 
 def _pxr() -> tuple[Any, Any, Any]:
@@ -313,22 +314,30 @@ def _read_mesh(prim: Any, time: Any, rest_time: Any, where: str, notes: list[str
     )
 
 
-def _read_camera(stage: Any, time: Any) -> dict[str, Any] | None:
-    """The first UsdGeomCamera on the stage, as a plain dict, or None."""
+def _read_cameras(stage: Any, time: Any) -> list[dict[str, Any]]:
+    """Every UsdGeomCamera on the stage in traversal order, as plain dicts: path, name, transform (4x4, row
+    vectors), focal length and apertures, projection, clipping range, and what Ruga's scenes add to a named
+    view in the prim's customData: ``ruga:frame`` (the frame the view is meant for) and its doc."""
     UsdGeom = _pxr()[1]
+    cams = []
     for prim in stage.Traverse():
         if prim.IsA(UsdGeom.Camera):
             cam = UsdGeom.Camera(prim)
             clip = cam.GetClippingRangeAttr().Get(time)
-            return {
+            frame = prim.GetCustomDataByKey("ruga:frame")
+            cams.append({
                 "path": str(prim.GetPath()),
+                "name": prim.GetName(),
+                "doc": prim.GetDocumentation(),
+                "frame": None if frame is None else float(frame),
+                "projection": str(cam.GetProjectionAttr().Get(time) or "perspective"),
                 "transform": np.array(cam.ComputeLocalToWorldTransform(time), dtype=np.float64),
                 "focal_length": float(cam.GetFocalLengthAttr().Get(time)),
                 "horizontal_aperture": float(cam.GetHorizontalApertureAttr().Get(time)),
                 "vertical_aperture": float(cam.GetVerticalApertureAttr().Get(time)),
                 "clipping_range": (float(clip[0]), float(clip[1])),
-            }
-    return None
+            })
+    return cams
 
 
 def read_stage(path: str, frame: float | None = None) -> StageData:
@@ -375,15 +384,17 @@ def read_stage(path: str, frame: float | None = None) -> StageData:
     ]
     if not meshes:
         raise RugaError(f"{path}: no UsdGeomMesh prims on the stage")
+    cameras = _read_cameras(stage, time)
     return StageData(
         path=path,
         meshes=meshes,
         meters_per_unit=float(UsdGeom.GetStageMetersPerUnit(stage)),
         start=start,
         end=end,
-        camera=_read_camera(stage, time),
+        camera=cameras[0] if cameras else None,
         notes=notes,
         frame=None if time.IsEarliestTime() or time.IsDefault() else float(time.GetValue()),
+        cameras=cameras,
     )
 
 

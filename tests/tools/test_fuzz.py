@@ -27,7 +27,7 @@ from rugakit.usdmesh import read_stage
 
 STRING_VARIANTS = int(os.environ.get("RUGA_FUZZ_VARIANTS", "2"))
 SEED = int(os.environ.get("RUGA_FUZZ_SEED", "1"))
-SHADERS = [s for s in ("ruga_wrinkles", "ruga_microstructure") if s in available_shaders()]
+SHADERS = [s for s in ("ruga_wrinkles", "ruga_microstructure", "ruga_wrinklemaps") if s in available_shaders()]
 UNIT_OUTPUTS = ("stretch_dir", "compression_dir", "bump_normal", "aniso_direction", "specular_normal")
 RES = 48
 

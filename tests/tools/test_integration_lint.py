@@ -169,7 +169,7 @@ def test_rfm_nodeid_values(tmp_path, nodeid, cls, ok):
 # RfM implements (github.com/AcademySoftwareFoundation/OpenShadingLanguage/discussions/1836): widget "null" hides a
 # parameter, int connectable = 0 removes its port, int slider = 1 draws a slider. Read from the compiled interface
 # (oslquery), not through rugakit.lint.
-SHADERS = ("ruga_wrinkles", "ruga_microstructure")
+SHADERS = ("ruga_wrinkles", "ruga_microstructure", "ruga_wrinklemaps")
 
 
 def _interface(name: str) -> list:
@@ -194,7 +194,8 @@ def test_shipped_metadata_follows_rfm_conventions(shader):
         if p["type"] in ("float", "int") and "slidermin" in md and "slidermax" in md:
             assert md.get("slider") == 1, f"{shader}.{name}: slider range without int slider = 1"
     settings = [n for n, p in params.items() if p["metadata"].get("connectable") == 0]
-    assert {"seed", "noise_space"} <= set(settings), settings
+    procedural = {"seed", "noise_space"} if "seed" in params else {"map1_type", "map1_direction", "weight_mode"}
+    assert procedural | {"pref_space", "uv_source"} <= set(settings), settings
 
 
 @pytest.mark.parametrize("shader", SHADERS)

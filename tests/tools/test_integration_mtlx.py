@@ -47,7 +47,8 @@ def test_validates_and_generated_osl_compiles(library):
 
     assert f"valid: {out}/ruga/ruga_defs.mtlx" in report
     assert f"valid: {out}/ruga/genosl/ruga_genosl_impl.mtlx" in report
-    assert "valid: document instancing ruga_wrinkles, ruga_microstructure" in report  # layered in that order
+    # layered in that order: the authored maps under the procedural folds under the microstructure
+    assert "valid: document instancing ruga_wrinklemaps, ruga_wrinkles, ruga_microstructure" in report
     for s in available_shaders():
         assert f"compiled: genosl shader for node {s} -> mx_{s}.oso" in report
         assert (keep / f"mx_{s}.oso").stat().st_size > 0

@@ -156,7 +156,7 @@ def test_definitions_follow_sdr_conventions():
             assert prop.GetPage() == page.replace(".", ":"), (name, pname, prop.GetPage())
             assert "." not in prop.GetPage()
             assert prop.IsConnectable() == (p["metadata"].get("connectable", 1) != 0), (name, pname)
-        assert not node.GetShaderInput("seed").IsConnectable() and node.GetShaderInput("Pref").IsConnectable()
+        assert node.GetShaderInput("Pref").IsConnectable() and not node.GetShaderInput("pref_space").IsConnectable()
         assert any(":" in pg for pg in node.GetPages()) == any("." in (p["metadata"].get("page") or "")
                                                                for p in ins.values())
 

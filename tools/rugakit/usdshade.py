@@ -346,8 +346,9 @@ def generate(out_dir: str, shaders: list[str]) -> list[str]:
     os.makedirs(out_dir, exist_ok=True)
     written = []
     for preset, spec in load_presets().items():
-        mat = write_material(preset, spec, infos, LAYER_LINKS, os.path.join(out_dir, f"ruga_{preset}.usda"))
-        written += [mat, write_prman_layer(preset, spec, infos[-1], mat,
+        layers = [i for i in infos if i["name"] in spec] or infos  # the shaders the preset sets, in network order
+        mat = write_material(preset, spec, layers, LAYER_LINKS, os.path.join(out_dir, f"ruga_{preset}.usda"))
+        written += [mat, write_prman_layer(preset, spec, layers[-1], mat,
                                            os.path.join(out_dir, f"ruga_{preset}{PRMAN_SUFFIX}.usda"))]
     skin = os.path.join(out_dir, "ruga_skin.usda")
     # the example binds the elbow next to the output folder (scenes/elbow.usda for scenes/materials)

@@ -23,6 +23,24 @@ float ruga_wrinkle_response(float eps_c, float eps_s, float threshold, float ful
     return c / (1.0 + max(smoothing, 0.0) * max(eps_s, 0.0));
 }
 
+// An authored wrinkle map's weight in [0, 1] from the compression along its own direction, eps = 1/lambda - 1
+// (lambda the stretch along it, ruga_directional_stretch): t = clamp((eps - onset) / (full - onset), 0, 1),
+// then the curve, smooth (3t^2 - 2t^3: no kink at either end) or linear, raised to gamma. 0 at rest and
+// whenever the compression along the map's direction stays below its onset.
+#define RUGA_MAP_CURVE_SMOOTH 0
+#define RUGA_MAP_CURVE_LINEAR 1
+
+float ruga_map_response(float eps, float onset, float full, int curve, float gamma)
+{
+    float span = max(full - onset, 1e-6);
+    float t = clamp((eps - onset) / span, 0.0, 1.0);
+    if (!(t > 0.0))
+        return 0.0;
+    if (curve == RUGA_MAP_CURVE_SMOOTH)
+        t = t * t * (3.0 - 2.0 * t);
+    return pow(t, clamp(gamma, 0.05, 20.0));
+}
+
 // ---------------------------------------------------------------------------------------------------------
 // Physical response (response_model "physical"): a stiff film of thickness h and plane-strain
 // modulus Ebar_f = E_f/(1 - nu_f^2) bonded to a thick compliant foundation Ebar_s, compressed uniaxially.

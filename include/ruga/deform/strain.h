@@ -211,4 +211,21 @@ ruga_deformation ruga_deformation_analysis_green(point Pdef, point Prest, point 
     return ruga_strain_from_green(a, b, e_diag, e_off, c, d, model, measure);
 }
 
+// Directional stretch: lambda = |F r| for the unit rest tangent r along the parameter-space direction
+// u = (cos theta, sin theta) (r = J_rest u / |J_rest u|). In the principal frame of the rest surface (Eq. 5:
+// stretch_dir, compression_dir, orthonormal there) F r has length sqrt(sigma1^2 cos^2 phi + sigma2^2 sin^2 phi),
+// phi the angle of r from stretch_dir; so it holds for the strain from the derivatives and from the per-vertex
+// tensor alike. 1 where the analysis is invalid (no strain).
+float ruga_directional_stretch(ruga_deformation d, float theta)
+{
+    vector r = cos(theta) * d.dPref_ds + sin(theta) * d.dPref_dt;
+    float l = length(r);
+    if (!d.valid || !(l > 0.0))
+        return 1.0;
+    r /= l;
+    float c = dot(r, d.stretch_dir), s = dot(r, d.compression_dir);
+    float n = c * c + s * s;  // 1 up to rounding (r lies in the rest tangent plane)
+    return n > 0.0 ? sqrt((d.sigma1 * d.sigma1 * c * c + d.sigma2 * d.sigma2 * s * s) / n) : 1.0;
+}
+
 #endif  // RUGA_DEFORM_STRAIN_H

@@ -52,6 +52,42 @@
            string help = "For noise_space uv: rest-pose length spanned by one UV unit.", \
            float min = 1e-6, float max = 1e6, float slidermin = 0.01, float slidermax = 2, int slider = 1, string widget = "number" ]]
 
+// Where the strain comes from (binding.h, "Per-vertex strain"): the derivatives or the host's per-vertex
+// Green-Lagrange tensor. DERIVATIVES and VERTEX: what each choice means for the shader's pattern (text
+// appended to the help, may be "").
+#define RUGA_STRAIN_SOURCE_PARAMETERS(DERIVATIVES, VERTEX) \
+    string strain_source = "auto" \
+        [[ int connectable = 0, string label = "Strain Source", string page = "Analysis", \
+           string help = "Where the strain comes from. derivatives: the Jacobians of P and the rest pose (constant " \
+                         "per triangle of a linear mesh" DERIVATIVES "); vertex: the host's per-vertex Green-Lagrange " \
+                         "strain bound to Strain Diagonal and Off-Diagonal, interpolated across the faces" VERTEX "; " \
+                         "auto: vertex when they are bound, else derivatives.", \
+           string widget = "popup", string options = "auto|derivatives|vertex" ]], \
+    vector strain_diag = vector(-1) \
+        [[ int lockgeom = 0, string label = "Strain Diagonal", string page = "Analysis", \
+           string help = "Per-vertex Green-Lagrange strain E = (F^T F - I)/2 in object space, (E_xx, E_yy, E_zz): bind " \
+                         "the strain_diag primvar (tools/ruga strain authors it). (-1, -1, -1), which no strain can " \
+                         "be, means unbound.", \
+           float min = -1, float max = 1e6, float slidermin = -0.5, float slidermax = 1, string widget = "number" ]], \
+    vector strain_offdiag = vector(0) \
+        [[ int lockgeom = 0, string label = "Strain Off-Diagonal", string page = "Analysis", \
+           string help = "Per-vertex Green-Lagrange strain in object space, (E_xy, E_xz, E_yz): bind the " \
+                         "strain_offdiag primvar, with Strain Diagonal.", \
+           float min = -1e6, float max = 1e6, float slidermin = -1, float slidermax = 1, string widget = "number" ]]
+
+// The layer below: its height and parameter-space gradient, added to this shader's. ADDED: what it is added to.
+#define RUGA_LAYER_PARAMETERS(ADDED) \
+    float base_height = 0 \
+        [[ string label = "Base Height", string page = "Layering", \
+           string help = "Another displacement source (scene units) added to " ADDED "; its derivatives " \
+                         "enter the bumped normal.", \
+           float min = -1e9, float max = 1e9, float slidermin = -0.001, float slidermax = 0.001, int slider = 1, string widget = "number" ]], \
+    vector base_gradient = 0 \
+        [[ string label = "Base Gradient", string page = "Layering", \
+           string help = "Parameter-space derivatives (d/ds, d/dt) of base_height, from a layer that outputs them. " \
+                         "Connected, the bump uses them instead of differentiating base_height.", \
+           float min = -1e9, float max = 1e9, float slidermin = -1, float slidermax = 1, int slider = 1, string widget = "number" ]]
+
 // The specular outputs after roughness (bump-to-roughness, docs/b2r.md).
 #define RUGA_ANISOTROPY_OUTPUTS \
     output float anisotropy = 0 \

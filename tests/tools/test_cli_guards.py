@@ -157,3 +157,24 @@ def test_each_layer_of_a_beauty_render_is_tunable(tmp_path):
     same = np.abs(beauty("plain", "cell_density=300") - base).max()  # the unqualified name reaches that layer
     changed = np.abs(beauty("dense", "micro.cell_density=3000") - base).max()
     assert same < 1e-6 < 1e-2 < changed, (same, changed)
+
+
+@pytest.mark.parametrize("command", ["bake", "render", "sweep", "contact", "regress", "demo", "fit", "usdshade"])
+def test_help_shows_every_default(command):
+    """`ruga COMMAND --help` names the default of every option that has one."""
+    import argparse
+    import importlib
+
+    from rugakit.cli import COMMANDS, HelpFormatter
+
+    module = importlib.import_module(f"rugakit.{COMMANDS[command][0]}")
+    p = argparse.ArgumentParser(prog=f"ruga {command}", formatter_class=HelpFormatter)
+    module.build_parser(p)
+    fmt = HelpFormatter(f"ruga {command}")
+    for action in p._actions:
+        if action.option_strings and action.default not in (None, False, [], argparse.SUPPRESS) and action.help:
+            assert "default" in fmt._get_help_string(action).lower(), (command, action.option_strings)
+    proc = ruga(command, "--help")
+    assert proc.returncode == 0 and "default" in proc.stdout
+    if command == "render":
+        assert "default: 512)" in " ".join(proc.stdout.split())

@@ -54,6 +54,12 @@ def add_common_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--verbose", action="store_true", help="show the renderer's own messages")
 
 
+def add_res_argument(p: argparse.ArgumentParser, default: list[int], what: str = "image size") -> None:
+    """The one ``--res W [H]`` form of every command (read back by :func:`parse_res`)."""
+    p.add_argument("--res", type=int, nargs="+", default=default, metavar=("W", "H"),
+                   help=f"{what} W [H] (H defaults to W; default: {' '.join(map(str, default))})")
+
+
 def parse_frames(text: str, start: float, end: float) -> list[float]:
     """``A:B:STEP`` (inclusive), ``A,B,C`` or ``all``."""
     if text == "all":
@@ -266,8 +272,7 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.description = __doc__.splitlines()[0].split(": ", 1)[1]
     add_common_arguments(p)
     p.add_argument("--shader", required=True, help="a shader built by the project, or the path of any .oso")
-    p.add_argument("--res", type=int, nargs="+", default=[256], metavar=("W", "H"),
-                   help="resolution W [H] (H defaults to W; default: %(default)s)")
+    add_res_argument(p, [256], "resolution")
     p.add_argument("-o", dest="outputs", action="append", required=True, metavar="OUTPUT=FILE.exr", help="output to write")
     p.add_argument("--frames", help="bake several frames (A:B[:STEP], A,B,C or all); output names hold #### for "
                                     "the frame number. Frames whose outputs exist are skipped: an interrupted run "

@@ -90,11 +90,9 @@ class Bench:
         s.load_stage(read_stage(path, frame))
         if view == "plane":  # looking straight down; 0.06 m of the 0.07 x 0.1 m compressed plane: filled
             s.look_at((0.0, 0.0, 0.1), (0.0, 0.0, 0.0), self.res, self.res, lens=60.0)
-        elif view == "face":  # the demo's view of the ICT face (forehead and eye corner)
-
+        elif view == "face":  # the face's eye_corner view (forehead and eye corner)
             s.look_at(FACE_VIEWS[0].eye, FACE_VIEWS[0].target, self.res, self.res, lens=FACE_VIEWS[0].lens)
-        else:
-
+        else:  # the elbow's inside view
             s.look_at(ELBOW_VIEWS[0].eye, ELBOW_VIEWS[0].target, self.res, self.res)
 
     # --------------------------------------------------------------------------------------- materials

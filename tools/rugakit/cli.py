@@ -48,6 +48,20 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+class HelpFormatter(argparse.HelpFormatter):
+    """Every option's default in ``--help`` (``(default: X)``), unless its help already names it or it has none
+    worth showing (None, False, an empty list)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if ("default" in text.lower() or default is None or default is False or default == argparse.SUPPRESS
+                or default == [] or not action.option_strings):
+            return text
+        shown = " ".join(map(str, default)) if isinstance(default, (list, tuple)) else default
+        return f"{text} (default: {shown})"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ruga", description="Ruga: procedural wrinkles for OSL. Tools and harness.")
     parser.add_argument("--version", action="version", version=f"ruga {__version__}")
@@ -71,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         module = importlib.import_module(f"rugakit.{COMMANDS[name][0]}")
         if name == "oslc":
             return module.main(rest)
-        sub = argparse.ArgumentParser(prog=f"ruga {name}")
+        sub = argparse.ArgumentParser(prog=f"ruga {name}", formatter_class=HelpFormatter)
         module.build_parser(sub)
         return int(module.run(sub.parse_args(rest)) or 0)
     except RugaError as exc:
@@ -100,7 +114,7 @@ def module_main(command: str, build_parser_fn: "Callable[[argparse.ArgumentParse
                 run_fn: "Callable[[argparse.Namespace], Any]", argv: list[str] | None = None) -> int:
     """``python -m rugakit.<module>`` for a subcommand module: its parser and ``run``, a RugaError as one line
     ``ruga <command>: error: ...`` and its exit status (what ``tools/ruga <command>`` does too)."""
-    p = argparse.ArgumentParser(prog=f"ruga {command}")
+    p = argparse.ArgumentParser(prog=f"ruga {command}", formatter_class=HelpFormatter)
     build_parser_fn(p)
     try:
         return int(run_fn(p.parse_args(argv)) or 0)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from .bake import add_common_arguments, parse_frames, parse_res, prepare
+from .bake import add_common_arguments, add_res_argument, parse_frames, parse_res, prepare
 from .camera import add_camera_arguments, apply_camera
 from .errors import RugaError
 from .progress import track
@@ -23,8 +23,7 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--shader", default="ruga_wrinkles", help="shader (default ruga_wrinkles)")
     p.add_argument("--output", default="tension", help="shader output (default tension)")
     p.add_argument("--frames", default="1:25:4", help="frames: A:B[:STEP], A,B,C or all (default 1:25:4)")
-    p.add_argument("--res", type=int, nargs="+", default=[320, 240], metavar=("W", "H"),
-                   help="tile size W [H] (H defaults to W; default: %(default)s)")
+    add_res_argument(p, [320, 240], "tile size")
     p.add_argument("--bake", action="store_true", help="bake UV space instead of rendering the camera")
     p.add_argument("--scale", type=float, default=2.0, help="display gain applied to the data (default 2)")
     p.add_argument("--cols", type=int, default=0, help="tiles per row (default: square-ish)")

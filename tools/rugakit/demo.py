@@ -339,7 +339,7 @@ def _scan_captures(files: tuple[str, ...]) -> list[tuple[Any, float]]:
     return [(cap, cap.band(load_exemplar(os.path.join(DATA_DIR, f)))) for f in files]
 
 
-#: Skin fits measured and not shipped (docs/evaluation.md, "Searching harder"): (label, record, extra values).
+#: Skin fits measured and not shipped (docs/notes/evaluation-journal.md, "Searching harder"): (label, record, extra values).
 #: The earlier fit and the finalists fit are shown as they shipped or would ship, with the literature octave at
 #: 0.17 mm plateaus; all three compared their candidates with the scans unrecorded (no ruga fit --capture).
 REJECTED_FITS = (("earlier fit", "skin_fit_uncaptured.json", {"cell_octaves": 2, "cell_lacunarity": 2.4, "cell_gain": 0.35}),

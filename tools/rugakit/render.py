@@ -20,7 +20,7 @@ import sys
 
 import numpy as np
 
-from .bake import add_common_arguments, check_output_dir, metadata, parse_res, prepare
+from .bake import add_common_arguments, add_res_argument, check_output_dir, metadata, parse_res, prepare
 from .camera import add_camera_arguments, apply_camera
 from .colour import add_colour_arguments, use_config
 from .colour import resolve as resolve_colour
@@ -45,8 +45,7 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--env", default="studio.exr", help="beauty: Blender studio HDRI name (studio.exr, forest.exr...)")
     p.add_argument("--env-strength", type=float, default=0.6, help="beauty: environment strength")
     p.add_argument("--no-denoise", action="store_true", help="beauty: keep the render noise (for measurements)")
-    p.add_argument("--res", type=int, nargs="+", default=[512], metavar=("W", "H"),
-                   help="image size W [H] (H defaults to W; default: %(default)s)")
+    add_res_argument(p, [512])
     p.add_argument("--spp", type=int, default=None,
                    help="samples per pixel (default: 1 for data, pixel centres through a box filter; 16 for --beauty)")
     p.add_argument("-o", dest="out", required=True, metavar="FILE", help="output .exr (or .png: writes both)")

@@ -18,7 +18,7 @@ import os
 import shutil
 from typing import Any
 
-from .bake import add_common_arguments, check_output_dir, parse_res, prepare, warn_unread
+from .bake import add_common_arguments, add_res_argument, check_output_dir, parse_res, prepare, warn_unread
 from .camera import add_camera_arguments, apply_camera
 from .errors import RugaError
 from .progress import note, track
@@ -41,8 +41,7 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--output", default="height", help="output to show (default height)")
     p.add_argument("--x", default="rho=0.0001,0.0003,0.0006,0.001", help="column parameter NAME=v1,v2,...")
     p.add_argument("--y", default="omega=100,250,500", help="row parameter NAME=v1,v2,...")
-    p.add_argument("--res", type=int, nargs="+", default=[192], metavar=("W", "H"),
-                   help="tile size W [H] (H defaults to W; default: %(default)s)")
+    add_res_argument(p, [192], "tile size")
     p.add_argument("--bake", action="store_true", help="bake UV space instead of rendering the camera")
     p.add_argument("--scale", type=float, default=None,
                    help="display gain (default: 0.5/max|value| over all tiles, signed data centred on grey)")

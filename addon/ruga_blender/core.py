@@ -44,6 +44,10 @@ def presets() -> dict:
     return _json("presets.json")["presets"]
 
 
+#: shipped layers a network gets only on request: the authored wrinkle maps need maps to blend
+OPT_IN = ("ruga_wrinklemaps",)
+
+
 def shader_names() -> list[str]:
     """The shipped shaders, in layering order (then any others by name)."""
     found = sorted(f[:-4] for f in os.listdir(SHADER_DIR) if f.endswith(".oso"))
@@ -234,7 +238,7 @@ def build_network(nt: bpy.types.NodeTree, uv_map: str, shaders: list[str] | None
     attr = uvn = None
     made = {}
     previous = None
-    for i, name in enumerate(shaders or shader_names()):
+    for i, name in enumerate(shaders or [n for n in shader_names() if n not in OPT_IN]):
         node = nt.nodes.new("ShaderNodeScript")
         node.mode = "EXTERNAL"
         node.filepath = shader_path(name)
@@ -338,8 +342,9 @@ def preset_material(preset: str, ob: bpy.types.Object | None = None, uv_map: str
     mat.use_nodes = True
     nt = mat.node_tree
     nt.nodes.clear()
-    made = build_network(nt, uv_map if uv_map is not None else active_uv_map(ob), params=spec, rest_attribute=rest,
-                         primvars=wiring.primvar_attributes(ob))
+    layers = [n for n in shader_names() if n in spec] or None  # the layers the preset sets
+    made = build_network(nt, uv_map if uv_map is not None else active_uv_map(ob), layers, params=spec,
+                         rest_attribute=rest, primvars=wiring.primvar_attributes(ob))
     bsdf = nt.nodes.new("ShaderNodeBsdfPrincipled")
     n_layers = len([k for k in made if not k.startswith("_")])
     bsdf.location = (-900 + 300 * n_layers, 300)

@@ -270,7 +270,7 @@ def test_zip_contents(addon_zip, repo):
     with zipfile.ZipFile(addon_zip) as zf:  # the harness's wiring module, not a copy that could drift
         assert zf.read("wiring.py") == open(os.path.join(repo, "tools", "rugakit", "wiring.py"), "rb").read()
     assert {f"shaders/{s}.oso" for s in available_shaders()} <= names
-    assert net["order"][:2] == ["ruga_wrinkles", "ruga_microstructure"]
+    assert net["order"] == ["ruga_wrinklemaps", "ruga_wrinkles", "ruga_microstructure"]  # maps under folds under micro
     from rugakit.harness import LAYER_LINKS, MATERIAL_SOCKETS
 
     assert net["layer_links"] == LAYER_LINKS and net["material_sockets"] == MATERIAL_SOCKETS

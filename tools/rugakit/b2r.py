@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import os
 import subprocess
+from typing import Any
 
 from .atomic import atomic_output
 from .errors import RugaError
@@ -43,8 +44,9 @@ def _first_error(proc: subprocess.CompletedProcess) -> str:
     return lines[-1] if lines else f"exit status {proc.returncode}"
 
 
-def make_moments(height: str, out: str, scale: float = 1.0) -> None:
-    """Write the bumpslopes texture of `height` to `out` (atomically)."""
+def make_moments(height: str, out: str, scale: float = 1.0, attributes: dict[str, Any] | None = None) -> None:
+    """Write the bumpslopes texture of `height` to `out` (atomically), with extra metadata `attributes` (floats
+    stay floats: texture lookups read them with gettextureinfo)."""
     if not os.path.isfile(height):
         raise RugaError(f"{height}: no such file")
     if os.path.getsize(height) == 0:
@@ -56,6 +58,10 @@ def make_moments(height: str, out: str, scale: float = 1.0) -> None:
         cmd = [oiio_tool("maketx"), "--bumpslopes", "--bumpformat", "height", "--slopefilter", "centraldiff",
                "--uvslopes_scale", "1", "--bumpscale", repr(float(scale)), "--wrap", "periodic",
                "--filter", "box", "-o", tmp, height]
+        if attributes:  # a TIFF .tx cannot hold named metadata: a tiled, mip-mapped OpenEXR can (same reader)
+            cmd[-3:-3] = ["--format", "openexr"]
+        for k, v in (attributes or {}).items():
+            cmd[-3:-3] = ["--attrib" if isinstance(v, (int, float)) else "--sattrib", k, str(v)]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             raise RugaError(f"{height}: maketx failed: {_first_error(proc)}")

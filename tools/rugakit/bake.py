@@ -21,6 +21,8 @@ from typing import Any
 from .camera import check_camera_args, pick_camera, view_frame
 from .colour import DATA_TAGS
 from .errors import RugaError
+from .mapcheck import check_maps
+from .paths import UDIM_TOKEN
 from .progress import note, track
 
 
@@ -30,7 +32,7 @@ def add_common_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--frame", type=float, default=None, help="time code of the deformed pose (default: start)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="set a shader parameter: every layer that has NAME (render --beauty --micro has two), or "
-                        "one layer with LAYER.NAME=VALUE (LAYER: wrinkles, micro, or a shader name)")
+                        "one layer with LAYER.NAME=VALUE (LAYER: maps, wrinkles, micro, or a shader name)")
     p.add_argument("--preset", help="apply a named preset (explicit --param values override it)")
     p.add_argument(
         "--subdivision",
@@ -50,7 +52,8 @@ def add_common_arguments(p: argparse.ArgumentParser) -> None:
                         "Pref, __Pref, pref or rest_position)")
     p.add_argument("--no-param-check", action="store_true",
                    help="pass --param values that the parameters' metadata forbids (an option not listed, a number "
-                        "outside min/max) to the shader as they are, to try its own guards")
+                        "outside min/max, a texture file that cannot be read) to the shader as they are, to try its "
+                        "own guards")
     p.add_argument("--verbose", action="store_true", help="show the renderer's own messages")
 
 
@@ -89,7 +92,6 @@ def frame_path(pattern: str, frame: float) -> str:
     return pattern[:m.start()] + f"{int(round(frame)):0{len(m.group())}d}" + pattern[m.end():]
 
 
-UDIM_TOKEN = "<UDIM>"
 
 
 def parse_udim(text: str, stage: Any) -> list[int]:
@@ -163,7 +165,8 @@ def warn_unread(iface: Any, params: dict[str, Any], explicit: dict[str, Any]) ->
 
 
 #: short names of the layers of a multi-layer render, for ``--param LAYER.NAME=VALUE``
-LAYER_ALIASES = {"wrinkles": "ruga_wrinkles", "micro": "ruga_microstructure", "microstructure": "ruga_microstructure"}
+LAYER_ALIASES = {"wrinkles": "ruga_wrinkles", "micro": "ruga_microstructure", "microstructure": "ruga_microstructure",
+                 "maps": "ruga_wrinklemaps", "wrinklemaps": "ruga_wrinklemaps"}
 
 
 def route_params(items: list[str], ifaces: list[Any]) -> dict[str, list[str]]:
@@ -236,6 +239,9 @@ def prepare(args: argparse.Namespace, shader: str,
                     f"{scene}: mesh {md.path} has no rest pose (no primvars:Pref, __Pref, pref or rest_position, "
                     "and its points are not animated); add a Pref primvar or pass --allow-static-rest"
                 )
+    for layer, values in args.layers:  # the texture files a layer names, each UDIM tile the UV map touches
+        if not args.no_param_check:
+            check_maps(layer, values, stage)
     for note in stage.notes:
         print(f"ruga: note: {note}", file=sys.stderr)
     rest = rest_frame_warning(stage) if "Pref" in iface.inputs else None

@@ -42,6 +42,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "control": ("control", "run the control group that decides which texture metrics to trust"),
     "analyze": ("analyze", "measure an exemplar's microstructure and suggest ruga_microstructure parameters"),
     "fit": ("fit", "fit ruga_microstructure's parameters to an exemplar (CMA-ES on the trusted metrics)"),
+    "wrinklemap": ("wrinklemap", "bake the folds at a peak frame into a wrinkle map for ruga_wrinklemaps (bump slopes, with its direction)"),
     "strain": ("strain", "author per-vertex strain primvars on a USD scene (continuous strain across triangles)"),
     "facemask": ("facemask", "paint a face's skin regions (eyes, cheek, forehead) from its rest geometry: USD primvars, UDIM textures"),
     "demo": ("demo", "render the demo images (Fig. 1, the bend, tension map, sweep) into build/demo/"),

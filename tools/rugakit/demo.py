@@ -22,6 +22,8 @@
   as shaded relief and a height profile across the folds;
 - ``folds_phasor.png``: the phasor folds beside the Gabor option and Blender's Gabor Texture (its value, and its
   phase through the same profile) on the same patch, with each one's envelope coefficient of variation;
+- ``fig7_wrinklemaps.png``: authored wrinkle maps on the face (made by ``ruga wrinklemap`` at the peak frames),
+  driven by the compression along each map's direction, beside the procedural folds and with them;
 - ``quickstart_face.png``: the README quickstart's close-up of the face (``ruga render face --beauty --camera
   eye_corner``);
 - ``presets/<preset>.png``: one thumbnail per preset of shaders/presets.json (wrinkles and microstructure on the
@@ -635,10 +637,56 @@ def quickstart_face(out: str) -> list[str]:
     from . import render
 
     path = os.path.join(out, "quickstart_face.png")
-    parser = argparse.ArgumentParser()
-    render.build_parser(parser)
-    render.run(parser.parse_args(["face", "--beauty", "--camera", "eye_corner", "--res", "384", "-o", path]))
+    _cli(render, ["face", "--beauty", "--camera", "eye_corner", "--res", "384", "-o", path])
     return [path]
+
+
+def _cli(module: Any, argv: list[str]) -> None:
+    """Run a subcommand in this process, as a user types it."""
+    parser = argparse.ArgumentParser()
+    module.build_parser(parser)
+    module.run(parser.parse_args(argv))
+
+
+def fig7_wrinklemaps(out: str, res: int, spp: int) -> str:
+    """Authored wrinkle maps on the ICT face, made by ``ruga wrinklemap`` at the peak frames (the forehead at
+    surprise, the eye corners at the smile, each over its painted mask) and blended by ruga_wrinklemaps from the
+    compression along each map's own direction: at surprise and at the smile, the maps alone, the procedural
+    folds alone, and both (the maps under the folds)."""
+    from PIL import Image
+
+    from . import render, wrinklemap
+    from .sheet import contact_sheet, save_image
+
+    regions = os.path.join(DATA_DIR, "ict_face", "ict_face_regions.1001.png")
+    maps = {}
+    for name, frame, channel in (("forehead", 7, 2), ("crows", 30, 0)):
+        maps[name] = os.path.join(out, f".map_{name}.tx")
+        _cli(wrinklemap, ["face", "--frame", str(frame), "--res", "512", "--mask", regions, "--mask-channel",
+                          str(channel), "-o", maps[name]])
+    blend = []
+    for i, (name, channel) in enumerate((("forehead", 2), ("crows", 0)), 1):
+        blend += ["--param", f"maps.map{i}={maps[name]}", "--param", f"maps.map{i}_direction=map", "--param",
+                  f"maps.map{i}_mask={regions}", "--param", f"maps.map{i}_mask_channel={channel}", "--param",
+                  f"maps.map{i}_full=0.1"]
+    no_folds = ["--param", "wrinkles.response_model=artist", "--param", "wrinkles.rho=0"]
+    tiles, labels = [], []
+    for frame, expression in ((7, "surprise"), (30, "smile")):
+        for label, extra in (("authored maps", ["--maps", *blend, *no_folds]), ("procedural folds", []),
+                             ("maps + folds", ["--maps", *blend])):
+            tmp = os.path.join(out, f".fig7_{frame}_{len(tiles)}.png")
+            _cli(render, ["face", "--beauty", "--camera", "eye_corner", "--frame", str(frame), "--res", str(res),
+                          "--spp", str(spp), *extra, "-o", tmp])
+            tiles.append(np.asarray(Image.open(tmp).convert("RGB")))
+            labels.append(f"{expression}: {label}")
+            for f in (tmp, tmp[:-4] + ".exr"):
+                os.unlink(f)
+    for f in maps.values():
+        os.unlink(f)
+    path = os.path.join(out, "fig7_wrinklemaps.png")
+    save_image(contact_sheet(tiles, labels, 3, "ICT face: authored wrinkle maps driven by directional strain, "
+                             "and the procedural folds"), path)
+    return path
 
 
 def _steps(args: argparse.Namespace, out: str, session: Any, wrinkles: Any, scene: str) -> list[tuple[str, Any]]:
@@ -676,6 +724,7 @@ def _steps(args: argparse.Namespace, out: str, session: Any, wrinkles: Any, scen
     if os.path.exists(FACE):
         steps.append(("Fig. 5: the face", lambda: [fig5_face(out, 320 // k, 320 // k, 8 // k)]))
         steps.append(("the quickstart's close-up", lambda: quickstart_face(out)))
+        steps.append(("Fig. 7: authored wrinkle maps", lambda: [fig7_wrinklemaps(out, 320 // k, 8 // k)]))
     else:
         _log(f"Fig. 5 skipped: {FACE} is not here")
     return steps

@@ -19,6 +19,8 @@ INCLUDE_DIR = os.path.join(REPO_ROOT, "include")
 #: the real exemplars, the ICT face and the fit records the tools and the demo use (data/README.md)
 DATA_DIR = os.path.join(REPO_ROOT, "data")
 SCENES_DIR = os.path.join(REPO_ROOT, "scenes")
+#: the token a file name holds for its UDIM tile number (Mari's convention: 1001 + u + 10 v)
+UDIM_TOKEN = "<UDIM>"
 
 
 def build_dir() -> str:

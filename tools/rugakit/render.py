@@ -37,6 +37,9 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--output", help="the shader output to render as data (not with --beauty)")
     p.add_argument("--beauty", action="store_true", help="render the lit material instead of a data output")
     p.add_argument("--micro", action="store_true", help="beauty: layer ruga_microstructure on the wrinkles")
+    p.add_argument("--maps", action="store_true",
+                   help="beauty: authored wrinkle maps (ruga_wrinklemaps) under the wrinkles: set them with "
+                        "--param maps.map1=FILE ... (the procedural folds add on top)")
     p.add_argument("--no-b2r", action="store_true", help="beauty: plain bump, without bump-to-roughness")
     p.add_argument("--material", action="append", default=[], metavar="KEY=VALUE",
                    help="beauty: Principled BSDF setting (base_color=r,g,b roughness=... metallic=...)")
@@ -89,7 +92,8 @@ def run_beauty(args: argparse.Namespace) -> int:
     if not args.out.lower().endswith(".png"):
         raise RugaError(f"-o {args.out}: a beauty render is written as .png (with a linear .exr beside it)")
     colour = resolve_colour(args)
-    iface, params, stage, scene = prepare(args, args.shader, ("ruga_microstructure",) if args.micro else ())
+    names = ["ruga_wrinklemaps"] * args.maps + [args.shader] + ["ruga_microstructure"] * args.micro
+    iface, params, stage, scene = prepare(args, names[0], tuple(names[1:]))
     layers = args.layers  # --param NAME=V reaches every layer that has NAME; LAYER.NAME=V one layer
     material = dict(load_presets().get(args.preset or "skin", {}).get("material", {}))
     for item in args.material:

@@ -52,7 +52,8 @@ void ruga_wrinklemaps_blend(
     point Pref, point st, string pref_space, string uv_source, string strain_source, vector strain_diag,
     vector strain_offdiag, string weight_mode,
     string map[RUGA_MAPS], string map_type[RUGA_MAPS], float map_scale[RUGA_MAPS], string map_direction[RUGA_MAPS],
-    float map_angle[RUGA_MAPS], string map_mask[RUGA_MAPS], float map_region[RUGA_MAPS], float map_onset[RUGA_MAPS],
+    float map_angle[RUGA_MAPS], string map_mask[RUGA_MAPS], int map_mask_channel[RUGA_MAPS],
+    float map_region[RUGA_MAPS], float map_onset[RUGA_MAPS],
     float map_full[RUGA_MAPS], string map_curve[RUGA_MAPS], float map_gamma[RUGA_MAPS],
     float map_external[RUGA_MAPS], float base_roughness, float base_height, vector base_gradient,
     int base_gradient_connected,
@@ -101,7 +102,7 @@ void ruga_wrinklemaps_blend(
         float w = mode == RUGA_WEIGHT_STRAIN ? w_strain : (mode == RUGA_WEIGHT_MULTIPLY ? w_strain * ext : ext);
         w *= clamp(map_region[i], 0.0, 1.0);
         if (w > 0.0)
-            w *= ruga_mask_sample(map_mask[i], uvp);
+            w *= ruga_mask_sample(map_mask[i], map_mask_channel[i], uvp);
         w = isfinite(w) ? clamp(w, 0.0, 1.0) : 0.0;
         weights[i] = w;
         if (w <= 0.0 || map[i] == "")
@@ -159,7 +160,7 @@ void ruga_wrinklemaps_blend(
 // The formal arguments of map N in declaration order, and the values passed for them.
 #define RUGA_MAP_ARGS(N) \
     string map##N, string map##N##_type, float map##N##_scale, string map##N##_direction, float map##N##_angle, \
-    string map##N##_mask, float map##N##_region, float map##N##_onset, float map##N##_full, string map##N##_curve, \
+    string map##N##_mask, int map##N##_mask_channel, float map##N##_region, float map##N##_onset, float map##N##_full, string map##N##_curve, \
     float map##N##_gamma, float map##N##_external
 
 // The shader's body, in the contract of the other two (inputs in declaration order, base_gradient_connected,
@@ -180,6 +181,7 @@ void ruga_wrinklemaps_shade(
     string dirs[RUGA_MAPS] = { map1_direction, map2_direction, map3_direction, map4_direction };
     float angles[RUGA_MAPS] = { map1_angle, map2_angle, map3_angle, map4_angle };
     string masks[RUGA_MAPS] = { map1_mask, map2_mask, map3_mask, map4_mask };
+    int channels[RUGA_MAPS] = { map1_mask_channel, map2_mask_channel, map3_mask_channel, map4_mask_channel };
     float regions[RUGA_MAPS] = { map1_region, map2_region, map3_region, map4_region };
     float onsets[RUGA_MAPS] = { map1_onset, map2_onset, map3_onset, map4_onset };
     float fulls[RUGA_MAPS] = { map1_full, map2_full, map3_full, map4_full };
@@ -188,7 +190,7 @@ void ruga_wrinklemaps_shade(
     float externals[RUGA_MAPS] = { map1_external, map2_external, map3_external, map4_external };
     float w[RUGA_MAPS];
     ruga_wrinklemaps_blend(Pref, st, pref_space, uv_source, strain_source, strain_diag, strain_offdiag, weight_mode,
-                           maps, types, scales, dirs, angles, masks, regions, onsets, fulls, curves, gammas,
+                           maps, types, scales, dirs, angles, masks, channels, regions, onsets, fulls, curves, gammas,
                            externals, base_roughness, base_height, base_gradient, base_gradient_connected,
                            height, height_gradient, displacement, bump_normal, w, roughness, anisotropy,
                            aniso_direction, specular_normal, slope_covariance, compression, compression_dir,

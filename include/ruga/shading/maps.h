@@ -85,8 +85,8 @@ int ruga_map_sample(string file, int kind, point st, vector dPref_ds, vector dPr
     return 1;
 }
 
-// A mask texture's first channel at st (1 where there is none; 0 when it cannot be read).
-float ruga_mask_sample(string file, point st)
+// A mask texture's channel `channel` (0-3) at st (1 where there is none; 0 when it cannot be read).
+float ruga_mask_sample(string file, int channel, point st)
 {
     if (file == "")
         return 1.0;
@@ -97,7 +97,7 @@ float ruga_mask_sample(string file, point st)
     gettextureinfo(f, "exists", exists);
     if (!exists)
         return 0.0;
-    float m = texture(f, s, t, "wrap", wrap);
+    float m = texture(f, s, t, "firstchannel", clamp(channel, 0, 3), "wrap", wrap);
     return clamp(m, 0.0, 1.0);
 }
 

@@ -158,8 +158,11 @@ def check_microstructure_baked_height(ctx):
     assert np.abs(np.abs(d[:, 0]) - 1).max() < 1e-3, "anisotropy direction should be along k (x)"
     # a map that cannot be read: one warning, the same outputs as none
     missing = os.path.join(ctx.out_dir, "no_such_map.tx")
+    refused = ctx.bake("map_refused", "plane_rest", ["height"], res=[8, 8], shader="ruga_microstructure",
+                       params=dict(off, height_map=missing), expect_fail=True)  # the CLI's own check first
+    assert refused.returncode == 1 and "no such file" in refused.stderr, refused.stderr
     proc = ctx.bake("map_missing", "plane_rest", ["height", "roughness"], res=[8, 8], shader="ruga_microstructure",
-                    params=dict(off, height_map=missing), args=["--verbose"])
+                    params=dict(off, height_map=missing), args=["--verbose", "--no-param-check"])
     assert f'height_map "{missing}" cannot be read' in proc.stdout + proc.stderr, "no warning for a missing map"
     ctx.bake("map_none", "plane_rest", ["height", "roughness"], res=[8, 8], shader="ruga_microstructure", params=off)
     for o in ("height", "roughness"):

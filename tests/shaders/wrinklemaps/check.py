@@ -142,7 +142,8 @@ def check_a_height_map_adds_its_weighted_height(ctx):
 
 
 def check_a_missing_map_adds_nothing(ctx):
-    """A map that cannot be read is a warning and no height; the weight is still computed."""
-    proc = ctx.bake("missing", "plane_uniaxial_compress", ["height", "weight2", "coverage"], [8],
-                    {"map2": "/no/such/map.tx", "map2_angle": 0})
+    """A map that cannot be read is, to the shader (past the CLI's own refusal), a warning and no height; the
+    weight is still computed."""
+    ctx.bake("missing", "plane_uniaxial_compress", ["height", "weight2", "coverage"], [8],
+             {"map2": "/no/such/map.tx", "map2_angle": 0}, args=["--no-param-check"])
     assert _covered(ctx, "missing", "height").max() == 0.0 and _covered(ctx, "missing", "weight2").min() > 0.99

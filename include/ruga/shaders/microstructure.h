@@ -207,13 +207,10 @@ void ruga_microstructure_shade(
         hs += map_k * map_slope[0];
         ht += map_k * map_slope[1];
     }
-    float bs, bt;
-    ruga_layer_st_gradient(base_height, base_gradient, base_gradient_connected, Dx(uvp), Dy(uvp), bs, bt);
-    hs += bs;
-    ht += bt;
-    if (!isfinite(hs + ht))
-        hs = ht = 0.0;
-    height_gradient = vector(hs, ht, 0);
+    height_gradient = ruga_layered_gradient(hs, ht, base_height, base_gradient, base_gradient_connected, Dx(uvp),
+                                            Dy(uvp));
+    hs = height_gradient[0];
+    ht = height_gradient[1];
     vector dP_ds, dP_dt;
     bump_normal = normalize(N);
     if (ruga_jacobian(P, uvp, dP_ds, dP_dt))

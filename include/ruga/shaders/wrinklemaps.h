@@ -127,13 +127,10 @@ void ruga_wrinklemaps_blend(
     }
     height = base_height + h;
 
-    float bs, bt;
-    ruga_layer_st_gradient(base_height, base_gradient, base_gradient_connected, Dx(uvp), Dy(uvp), bs, bt);
-    hs += bs;
-    ht += bt;
-    if (!isfinite(hs + ht))
-        hs = ht = 0.0;
-    height_gradient = vector(hs, ht, 0);
+    height_gradient = ruga_layered_gradient(hs, ht, base_height, base_gradient, base_gradient_connected, Dx(uvp),
+                                            Dy(uvp));
+    hs = height_gradient[0];
+    ht = height_gradient[1];
 
     // The deformed surface: displacement along its normal, the bump from the analytic gradient, the b2r.
     vector dP_ds, dP_dt;
@@ -163,6 +160,9 @@ void ruga_wrinklemaps_blend(
     string map##N##_mask, int map##N##_mask_channel, float map##N##_region, float map##N##_onset, float map##N##_full, string map##N##_curve, \
     float map##N##_gamma, float map##N##_external
 
+// One array of the four maps' parameter F: T map_F[4] = { map1_F, map2_F, map3_F, map4_F }.
+#define RUGA_MAP_ARRAY(T, F) T map_##F[RUGA_MAPS] = { map1_##F, map2_##F, map3_##F, map4_##F }
+
 // The shader's body, in the contract of the other two (inputs in declaration order, base_gradient_connected,
 // the outputs in declaration order): the maps' parameters gathered into arrays for ruga_wrinklemaps_blend.
 void ruga_wrinklemaps_shade(
@@ -176,22 +176,23 @@ void ruga_wrinklemaps_shade(
     output float strain_binding, output float rest_binding, output float uv_binding)
 {
     string maps[RUGA_MAPS] = { map1, map2, map3, map4 };
-    string types[RUGA_MAPS] = { map1_type, map2_type, map3_type, map4_type };
-    float scales[RUGA_MAPS] = { map1_scale, map2_scale, map3_scale, map4_scale };
-    string dirs[RUGA_MAPS] = { map1_direction, map2_direction, map3_direction, map4_direction };
-    float angles[RUGA_MAPS] = { map1_angle, map2_angle, map3_angle, map4_angle };
-    string masks[RUGA_MAPS] = { map1_mask, map2_mask, map3_mask, map4_mask };
-    int channels[RUGA_MAPS] = { map1_mask_channel, map2_mask_channel, map3_mask_channel, map4_mask_channel };
-    float regions[RUGA_MAPS] = { map1_region, map2_region, map3_region, map4_region };
-    float onsets[RUGA_MAPS] = { map1_onset, map2_onset, map3_onset, map4_onset };
-    float fulls[RUGA_MAPS] = { map1_full, map2_full, map3_full, map4_full };
-    string curves[RUGA_MAPS] = { map1_curve, map2_curve, map3_curve, map4_curve };
-    float gammas[RUGA_MAPS] = { map1_gamma, map2_gamma, map3_gamma, map4_gamma };
-    float externals[RUGA_MAPS] = { map1_external, map2_external, map3_external, map4_external };
+    RUGA_MAP_ARRAY(string, type);
+    RUGA_MAP_ARRAY(float, scale);
+    RUGA_MAP_ARRAY(string, direction);
+    RUGA_MAP_ARRAY(float, angle);
+    RUGA_MAP_ARRAY(string, mask);
+    RUGA_MAP_ARRAY(int, mask_channel);
+    RUGA_MAP_ARRAY(float, region);
+    RUGA_MAP_ARRAY(float, onset);
+    RUGA_MAP_ARRAY(float, full);
+    RUGA_MAP_ARRAY(string, curve);
+    RUGA_MAP_ARRAY(float, gamma);
+    RUGA_MAP_ARRAY(float, external);
     float w[RUGA_MAPS];
     ruga_wrinklemaps_blend(Pref, st, pref_space, uv_source, strain_source, strain_diag, strain_offdiag, weight_mode,
-                           maps, types, scales, dirs, angles, masks, channels, regions, onsets, fulls, curves, gammas,
-                           externals, base_roughness, base_height, base_gradient, base_gradient_connected,
+                           maps, map_type, map_scale, map_direction, map_angle, map_mask, map_mask_channel,
+                           map_region, map_onset, map_full, map_curve, map_gamma, map_external, base_roughness,
+                           base_height, base_gradient, base_gradient_connected,
                            height, height_gradient, displacement, bump_normal, w, roughness, anisotropy,
                            aniso_direction, specular_normal, slope_covariance, compression, compression_dir,
                            strain_binding, rest_binding, uv_binding);

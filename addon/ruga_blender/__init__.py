@@ -154,6 +154,9 @@ class RUGA_OT_preset_material(bpy.types.Operator):
         default="STORE", description="What to do when the mesh has no rest-pose attribute")
     b2r: BoolProperty(name="Bump to Roughness", default=True,
                       description="Link roughness, anisotropy and its direction into the BSDF (as render --beauty)")
+    maps: BoolProperty(name="Authored Wrinkle Maps", default=False,
+                       description="Put ruga_wrinklemaps under the preset's layers: set its Map 1-4 files on the "
+                                   "node; each map answers to the compression along its own direction")
 
     @classmethod
     def poll(cls, context):
@@ -163,7 +166,7 @@ class RUGA_OT_preset_material(bpy.types.Operator):
         ob = context.active_object
         try:
             rest, warnings = core.resolve_rest(ob, self.rest_attribute, self.rest_fallback)
-            mat = core.preset_material(self.preset, ob, rest_attribute=rest, b2r=self.b2r)
+            mat = core.preset_material(self.preset, ob, rest_attribute=rest, b2r=self.b2r, maps=self.maps)
         except (KeyError, RuntimeError, OSError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}

@@ -327,11 +327,13 @@ def resolve_rest(ob: bpy.types.Object | None, requested: str = "", fallback: str
 
 
 def preset_material(preset: str, ob: bpy.types.Object | None = None, uv_map: str | None = None,
-                    rest_attribute: str | None = None, b2r: bool = True) -> bpy.types.Material:
+                    rest_attribute: str | None = None, b2r: bool = True, maps: bool = False) -> bpy.types.Material:
     """A new material wired like ``tools/ruga render --beauty``: the Ruga network with the preset's parameters,
     into a Principled BSDF set from the preset's ``material`` block, bump normal and (``b2r``)
-    bump-to-roughness connected (wiring.connect_principled). The rest pose comes from ``rest_attribute``
-    (default: wiring.rest_attribute(ob), else ``Pref``). Assigned to ``ob`` (first slot) when given."""
+    bump-to-roughness connected (wiring.connect_principled). With ``maps``, ruga_wrinklemaps goes under the
+    preset's layers (its height into the wrinkles' base height, as ``render --beauty --maps``): the authored maps
+    are set on its node. The rest pose comes from ``rest_attribute`` (default: wiring.rest_attribute(ob), else
+    ``Pref``). Assigned to ``ob`` (first slot) when given."""
     all_presets = presets()
     if preset not in all_presets:
         raise KeyError(f"unknown preset '{preset}' (presets: {', '.join(sorted(all_presets))})")
@@ -342,7 +344,7 @@ def preset_material(preset: str, ob: bpy.types.Object | None = None, uv_map: str
     mat.use_nodes = True
     nt = mat.node_tree
     nt.nodes.clear()
-    layers = [n for n in shader_names() if n in spec] or None  # the layers the preset sets
+    layers = [n for n in shader_names() if n in spec or (maps and n in OPT_IN)] or None  # the preset's, in order
     made = build_network(nt, uv_map if uv_map is not None else active_uv_map(ob), layers, params=spec,
                          rest_attribute=rest, primvars=wiring.primvar_attributes(ob))
     bsdf = nt.nodes.new("ShaderNodeBsdfPrincipled")

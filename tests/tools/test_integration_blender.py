@@ -521,6 +521,18 @@ print("RESULT " + json.dumps(out))
 '''
 ICT_REGIONS = os.path.join(REPO, "data", "ict_face", "ict_face_regions.usda")
 
+MAPS_SCRIPT = FACE_PREAMBLE + IMPORT_ACTIVE + r'''
+assert bpy.ops.ruga.preset_material(preset="skin", maps=True) == {"FINISHED"}
+nt = ob.active_material.node_tree
+scripts = sorted((n for n in nt.nodes if n.bl_idname == "ShaderNodeScript"), key=lambda n: n.location[0])
+out["scripts"] = [n.name for n in scripts]
+w = nt.nodes["ruga_wrinkles"]
+out["base"] = [[l.from_node.name, l.from_socket.name] for name in ("base_height", "base_gradient")
+               for l in w.inputs[name].links]
+out["maps_inputs"] = [k for k in ("map1", "map1_angle", "map4", "weight_mode") if k in nt.nodes["ruga_wrinklemaps"].inputs]
+print("RESULT " + json.dumps(out))
+'''
+
 STRAIN_SCRIPT = FACE_PREAMBLE + IMPORT_ACTIVE + r'''
 for f in (1, 25):  # the primvars' time samples through the importer's Mesh Sequence Cache
     sc.frame_set(f)
@@ -535,6 +547,15 @@ out["links"] = {name: [l.from_node.attribute_name, l.from_socket.identifier] for
                 ("strain_diag", "strain_offdiag", "strain_curvature") for l in node.inputs[name].links}
 print("RESULT " + json.dumps(out))
 '''
+
+
+def test_wrinkle_maps_one_click(addon_zip, tmp_path):
+    """Preset Material with Authored Wrinkle Maps: ruga_wrinklemaps under the preset's layers, its height and
+    gradient into the wrinkles' base height and gradient, its map inputs on the node for the artist to fill."""
+    r = _run_face_script(MAPS_SCRIPT, addon_zip, tmp_path, ICT_REGIONS)
+    assert r["scripts"] == ["ruga_wrinklemaps", "ruga_wrinkles", "ruga_microstructure"], r["scripts"]
+    assert r["base"] == [["ruga_wrinklemaps", "Height"], ["ruga_wrinklemaps", "Height Gradient"]], r["base"]
+    assert r["maps_inputs"] == ["map1", "map1_angle", "map4", "weight_mode"], r["maps_inputs"]
 
 
 def test_strain_layer_one_click(addon_zip, tmp_path):

@@ -316,10 +316,12 @@ def test_install_operators_and_render(addon_zip, tmp_path):
     for shader in ("ruga_wrinkles", "ruga_microstructure"):
         assert ("ShaderNodeAttribute", "Vector", shader, "Pref") in links
         assert ("ShaderNodeUVMap", "UV", shader, "st") in links
-    from rugakit.harness import LAYER_LINKS
+    from rugakit.harness import LAYER_LINKS, ShaderInterface
 
-    for inp, out in LAYER_LINKS.items():
-        assert ("ruga_wrinkles", out, "ruga_microstructure", inp) in links
+    micro, wrinkles = ShaderInterface.load("ruga_microstructure"), ShaderInterface.load("ruga_wrinkles")
+    for inp, out in LAYER_LINKS.items():  # every link the two layers' interfaces allow
+        if inp in micro.inputs and out in wrinkles.outputs:
+            assert ("ruga_wrinkles", out, "ruga_microstructure", inp) in links
     assert ("ruga_microstructure", "bump_normal", "ShaderNodeBsdfPrincipled", "Normal") in links
     # bump-to-roughness, as render --beauty wires it (docs/b2r.md: Anisotropic = anisotropy / 0.9, clamped)
     assert ("ruga_microstructure", "roughness", "ShaderNodeBsdfPrincipled", "Roughness") in links

@@ -10,14 +10,16 @@ that ``bench --quick`` runs and writes valid JSON.
 - shading cost: a compressed plane filling a 1024^2 frame at 16 spp (``--quick``: 256^2, 4 spp), and the
   elbow, for ruga_wrinkles, ruga_microstructure and the full network, against Blender's Gabor Texture (3D,
   SVM), OSL's bare noise("gabor") with the same impulses, Blender's Voronoi F1, Noise fBm (4 octaves) and a bare
-  Worley f0..f3 with Ruga's search;
+  Worley f0..f3 with Ruga's search; ruga_wrinklemaps with four bump-slopes maps against a plain blend of the same
+  four maps by constant weights (the same two lookups per map, bench_shaders/texture_blend4.osl);
 - detail by shading vs by geometry: the wrinkled elbow with bump + b2r on the base mesh against the same height
   as true displacement on an adaptively subdivided mesh (1 px dicing): peak memory, time, image difference;
 - the harness: process start + first render (JIT), warm bake throughput; cost growth with impulses,
   octaves and resolution.
 
 ``--json FILE`` writes the record, including a ``ratios`` object (wrinkles_vs_osl_gabor, wrinkles_vs_blender_gabor,
-microstructure_vs_blender_gabor, network_vs_blender_gabor, displacement_memory_ratio, displacement_time_ratio);
+microstructure_vs_blender_gabor, network_vs_blender_gabor, wrinklemaps4_vs_texture_blend4, displacement_memory_ratio,
+displacement_time_ratio);
 ``--png FILE`` a bar chart.
 """
 
@@ -58,13 +60,34 @@ def _compile_probes(out: str) -> dict[str, str]:
 
     os.makedirs(out, exist_ok=True)
     probes = {}
-    for name in ("osl_gabor", "worley4", "constant"):
+    for name in ("osl_gabor", "worley4", "constant", "texture_blend4"):
         oso = os.path.join(out, name + ".oso")
         with open(os.devnull, "w") as quiet:
             if compile_shader(os.path.join(HERE, "bench_shaders", name + ".osl"), oso, [INCLUDE_DIR], stream=quiet):
                 raise RugaError(f"cannot compile the benchmark probe {name}.osl")
         probes[name] = oso
     return probes
+
+
+def _bench_maps(out: str) -> list[str]:
+    """Four bump-slopes wrinkle maps (tools/ruga b2r of sinusoidal folds, 1024^2) for the wrinklemaps setups."""
+    from .b2r import make_moments
+    from .exrio import write_exr
+
+    os.makedirs(out, exist_ok=True)
+    paths = []
+    n = 1024
+    s, t = np.meshgrid((np.arange(n) + 0.5) / n, (np.arange(n) + 0.5) / n)
+    for i, angle in enumerate((0.0, 90.0, 30.0, 120.0)):
+        path = os.path.join(out, f"map{i + 1}.tx")
+        if not os.path.isfile(path):
+            a = np.radians(angle)
+            h = 1e-4 * np.sin(2 * np.pi * 24 * (s * np.cos(a) + t * np.sin(a)))
+            exr = os.path.join(out, f"map{i + 1}.exr")
+            write_exr(exr, h[..., None].astype(np.float32))
+            make_moments(exr, path)
+        paths.append(path)
+    return paths
 
 
 class Bench:
@@ -78,8 +101,9 @@ class Bench:
         #: on a machine shared with other jobs counts only the cycles the render got, not the time it waited
         self.clock = time.process_time if clock == "cpu" else time.perf_counter
         self.session = Session(threads=threads)
-        self.iface = {n: ShaderInterface.load(n) for n in ("ruga_wrinkles", "ruga_microstructure")}
+        self.iface = {n: ShaderInterface.load(n) for n in ("ruga_wrinkles", "ruga_microstructure", "ruga_wrinklemaps")}
         self.probes = _compile_probes(os.path.join(build_dir(), "bench"))
+        self.maps = _bench_maps(os.path.join(build_dir(), "bench", "maps"))
         self.ShaderInterface = ShaderInterface
 
     # ------------------------------------------------------------------------------------------ scenes
@@ -148,6 +172,10 @@ class Bench:
             nt.links.new(m.outputs["height"], em.inputs["Color"])
             nt.links.new(rough, em.inputs["Strength"])
 
+        maps = {f"map{i + 1}": m for i, m in enumerate(self.maps)}
+        angles = {f"map{i + 1}_angle": a for i, a in enumerate((0.0, 90.0, 30.0, 120.0))}
+        wm_params = {k: self.iface["ruga_wrinklemaps"].coerce(k, v) for k, v in {**maps, **angles}.items()}
+
         def blender_gabor(nt, em):
             tex = nt.nodes.new("ShaderNodeTexGabor")
             tex.gabor_type = "3D"
@@ -177,6 +205,8 @@ class Bench:
             "network_folds": ("osl", lambda nt, em: network(nt, em, folds)),
             "osl_gabor": ("osl", single(self.probes["osl_gabor"], "value")),
             "worley4": ("osl", single(self.probes["worley4"], "value")),
+            "wrinklemaps4": ("osl", single(self.iface["ruga_wrinklemaps"].path, "height", wm_params)),
+            "texture_blend4": ("osl", single(self.probes["texture_blend4"], "value", maps)),
             "blender_gabor": ("svm", blender_gabor),
             "blender_voronoi_f1": ("svm", voronoi),
             "blender_noise_fbm4": ("svm", fbm),
@@ -425,7 +455,8 @@ def run(args: argparse.Namespace) -> int:
     import bpy
 
     names = ["constant_svm", "constant_osl", "ruga_wrinkles", "ruga_folds", "ruga_microstructure", "network",
-             "network_folds", "osl_gabor", "worley4", "blender_gabor", "blender_voronoi_f1", "blender_noise_fbm4"]
+             "network_folds", "osl_gabor", "worley4", "blender_gabor", "blender_voronoi_f1", "blender_noise_fbm4",
+             "wrinklemaps4", "texture_blend4"]
     record: dict[str, Any] = {
         "settings": {"res": res, "spp": spp, "repeats": repeats, "threads": bench.session.scene.render.threads,
                      "clock": args.clock},
@@ -466,6 +497,7 @@ def run(args: argparse.Namespace) -> int:
         "network_vs_blender_gabor": ns("network") / ns("blender_gabor"),
         "folds_vs_osl_gabor": ns("ruga_folds") / ns("osl_gabor"),
         "network_folds_vs_blender_gabor": ns("network_folds") / ns("blender_gabor"),
+        "wrinklemaps4_vs_texture_blend4": ns("wrinklemaps4") / ns("texture_blend4"),
     }
     if "displacement" in record:
         d = record["displacement"]
@@ -480,6 +512,7 @@ def run(args: argparse.Namespace) -> int:
         "network_vs_blender_gabor <= 0.8": ratios["network_vs_blender_gabor"] <= 0.8,  # issues #15, #16
         "folds_vs_osl_gabor <= 1.15": ratios["folds_vs_osl_gabor"] <= 1.15,
         "network_folds_vs_blender_gabor <= 0.8": ratios["network_folds_vs_blender_gabor"] <= 0.8,
+        "wrinklemaps4_vs_texture_blend4 <= 1.5": ratios["wrinklemaps4_vs_texture_blend4"] <= 1.5,
     }
     record["elapsed_s"] = time.time() - t0
     for k, v in ratios.items():

@@ -143,7 +143,8 @@ class ShaderInterface:
 
 #: How a later shader of a beauty network takes an earlier one's outputs (input name -> output name).
 LAYER_LINKS = {"base_height": "height", "base_gradient": "height_gradient", "wrinkle_amount": "wrinkle_amount",
-               "compression_dir": "compression_dir", "slope_covariance": "slope_covariance"}
+               "compression_dir": "compression_dir", "slope_covariance": "slope_covariance",
+               "base_slope_covariance": "slope_covariance"}
 
 #: Principled BSDF inputs a preset's "material" block may set (JSON key -> socket name).
 MATERIAL_SOCKETS = {

@@ -37,7 +37,7 @@ void ruga_wrinkles_shade(
     float compression_threshold, float full_compression, float response_gamma, float stretch_smoothing,
     float bandwidth, int impulses, int seed, string noise_space, float uv_scale, float filter_width,
     float micro_movement, float micro_speed, float frame_time, float base_roughness, float base_height,
-    vector base_gradient, int base_gradient_connected,
+    vector base_gradient, vector base_slope_covariance, int base_gradient_connected,
     output float height, output vector height_gradient, output vector displacement, output normal bump_normal,
     output float wrinkle_amount, output float roughness, output float anisotropy, output vector aniso_direction,
     output normal specular_normal, output vector slope_covariance, output color tension, output float stretch,
@@ -223,6 +223,9 @@ void ruga_wrinkles_shade(
             }
         }
     }
+    // the layer below's unresolved slopes (authored maps: ruga_wrinklemaps), in the same tangent frame
+    if (isfinite(base_slope_covariance[0] + base_slope_covariance[1] + base_slope_covariance[2]))
+        C = C + ruga_sym2_make(base_slope_covariance[0], base_slope_covariance[1], base_slope_covariance[2]);
     slope_covariance = vector(C.a, C.b, C.c);
     float au, av;
     ruga_b2r(base_roughness, C, T, B, roughness, anisotropy, au, av, aniso_direction);

@@ -147,3 +147,17 @@ def check_a_missing_map_adds_nothing(ctx):
     ctx.bake("missing", "plane_uniaxial_compress", ["height", "weight2", "coverage"], [8],
              {"map2": "/no/such/map.tx", "map2_angle": 0}, args=["--no-param-check"])
     assert _covered(ctx, "missing", "height").max() == 0.0 and _covered(ctx, "missing", "weight2").min() > 0.99
+
+
+def check_the_maps_unresolved_slopes_reach_the_stack(ctx):
+    """In the stack maps -> wrinkles -> microstructure, the maps' slope covariance enters ruga_wrinkles as
+    base_slope_covariance and leaves in its slope_covariance (at rest, where the folds add none), widening its
+    roughness (bump-to-roughness) over the base roughness."""
+    cov = (1e-3, 2e-4, 5e-4)
+    ctx.bake("stack", "plane_rest", ["slope_covariance", "roughness", "coverage"], [8],
+             {"base_slope_covariance": list(cov)}, shader="ruga_wrinkles")
+    ctx.bake("stack0", "plane_rest", ["roughness", "coverage"], [8], {}, shader="ruga_wrinkles")
+    covered = ctx.images["stack.coverage"][..., 0] > 0
+    got = ctx.images["stack.slope_covariance"][covered].astype(np.float64)
+    assert np.abs(got - cov).max() < 1e-9, got[:2]
+    assert (ctx.images["stack.roughness"][..., 0][covered] > ctx.images["stack0.roughness"][..., 0][covered] + 1e-4).all()

@@ -173,7 +173,8 @@ class Bench:
             nt.links.new(rough, em.inputs["Strength"])
 
         maps = {f"map{i + 1}": m for i, m in enumerate(self.maps)}
-        angles = {f"map{i + 1}_angle": a for i, a in enumerate((0.0, 90.0, 30.0, 120.0))}
+        # every map answers on the x-compressed plane (any direction but 90 degrees is shortened there)
+        angles = {f"map{i + 1}_angle": a for i, a in enumerate((0.0, 30.0, 150.0, 60.0))}
         wm_params = {k: self.iface["ruga_wrinklemaps"].coerce(k, v) for k, v in {**maps, **angles}.items()}
 
         def blender_gabor(nt, em):

@@ -161,3 +161,57 @@ def check_the_maps_unresolved_slopes_reach_the_stack(ctx):
     got = ctx.images["stack.slope_covariance"][covered].astype(np.float64)
     assert np.abs(got - cov).max() < 1e-9, got[:2]
     assert (ctx.images["stack.roughness"][..., 0][covered] > ctx.images["stack0.roughness"][..., 0][covered] + 1e-4).all()
+
+
+def check_per_vertex_strain_drives_the_weights(ctx):
+    """The per-vertex strain of `ruga strain` (strain_source vertex) gives the same weights as the derivatives
+    on the x-compressed plane, and the binding says which was used."""
+    layer = os.path.join(ctx.out_dir, "compress_strain.usda")
+    proc = subprocess.run([ctx.ruga, "strain", os.path.join(ctx.repo, "scenes", "plane_uniaxial_compress.usda"),
+                           "-o", layer], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    params = {"strain_source": "vertex", "map2_angle": 0, "map2_onset": 0.1, "map2_full": 0.6, "map1_angle": 90}
+    ctx.bake("vertex", layer, ["weight1", "weight2", "strain_binding", "coverage"], [8], params)
+    ref = weight_ref("plane_uniaxial_compress", 0.0, 0.1, 0.6)
+    assert _covered(ctx, "vertex", "strain_binding").min() == 1.0
+    assert np.abs(_covered(ctx, "vertex", "weight2") - ref).max() < TOL
+    assert _covered(ctx, "vertex", "weight1").max() == 0.0
+
+
+def _constant_map(path: str, value: float) -> None:
+    write_exr(path, np.full((16, 16, 1), value, np.float32))
+
+
+def check_udim_tiles_are_resolved_from_st(ctx):
+    """A map named with <UDIM> is read from st's tile (Mari: 1001 + u + 10 v): on the ICT face, whose head and
+    neck lie in tile 1002, a bake of each tile reads that tile's file (constant heights 1 and 2, scaled)."""
+    name = os.path.join(ctx.out_dir, "const.<UDIM>.exr")
+    _constant_map(name.replace("<UDIM>", "1001"), 1.0)
+    _constant_map(name.replace("<UDIM>", "1002"), 2.0)
+    out = os.path.join(ctx.out_dir, "udim_height.<UDIM>.exr")
+    cov = os.path.join(ctx.out_dir, "udim_cov.<UDIM>.exr")
+    proc = subprocess.run([ctx.ruga, "bake", "face", "--shader", "ruga_wrinklemaps", "--frame", "7", "--res", "16",
+                           "--udim", "1001,1002", "--param", "weight_mode=external", "--param", f"map2={name}",
+                           "--param", "map2_scale=0.001", "-o", f"height={out}", "-o", f"coverage={cov}"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    for tile, value in (("1001", 1e-3), ("1002", 2e-3)):
+        h = read_exr(out.replace("<UDIM>", tile))[..., 0]
+        covered = read_exr(cov.replace("<UDIM>", tile))[..., 0] > 0
+        assert covered.sum() > 10 and np.abs(h[covered] - value).max() < 1e-6, (tile, h[covered].min(), h[covered].max())
+
+
+def check_a_normal_map_gives_its_slope(ctx):
+    """A tangent-space normal map of constant n = (0.6, 0, 0.8) (x along +s) is the slope -n_x/n_z per unit of rest
+    length: per UV unit, times the plane's 0.1 m per unit of s, times the weight and the strength."""
+    path = os.path.join(ctx.out_dir, "tilt.exr")
+    write_exr(path, np.tile(np.array([0.8, 0.5, 0.9], np.float32), (16, 16, 1)))  # (n + 1) / 2
+    strength = 0.5
+    ctx.bake("normal", "plane_uniaxial_compress", ["height", "height_gradient", "coverage"], [8],
+             {"map2": path, "map2_type": "normal", "map2_scale": strength, "map2_angle": 0, "map2_onset": 0.1,
+              "map2_full": 0.6})
+    w = weight_ref("plane_uniaxial_compress", 0.0, 0.1, 0.6)
+    covered = ctx.images["normal.coverage"][..., 0] > 0
+    g = ctx.images["normal.height_gradient"][covered].astype(np.float64)
+    assert np.abs(g[:, 0] - w * strength * (-0.6 / 0.8) * PLANE_SIDE).max() < 1e-5, g[:2]
+    assert np.abs(g[:, 1]).max() < 1e-6 and _covered(ctx, "normal", "height").max() == 0.0

@@ -22,7 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from .bake import add_common_arguments, add_res_argument, parse_res, parse_udim, prepare
+from .bake import (add_common_arguments, add_res_argument, check_output_dir, parse_res, parse_udim, prepare,
+                   tile_path)
 from .b2r import make_moments
 from .errors import RugaError
 from .exrio import write_exr
@@ -85,11 +86,9 @@ def run(args: argparse.Namespace) -> int:
     if args.udim and UDIM_TOKEN not in args.out:
         raise RugaError(f"-o {args.out}: with --udim the map's name needs the {UDIM_TOKEN} token")
     for t in tiles:
-        if args.mask and not os.path.isfile(args.mask.replace(UDIM_TOKEN, str(t))):
-            raise RugaError(f"--mask {args.mask}: no such file {args.mask.replace(UDIM_TOKEN, str(t))}")
-        folder = os.path.dirname(os.path.abspath(args.out.replace(UDIM_TOKEN, str(t))))
-        if not os.path.isdir(folder):
-            raise RugaError(f"-o {args.out}: the directory {folder} does not exist")
+        if args.mask and not os.path.isfile(tile_path(args.mask, t)):
+            raise RugaError(f"--mask {args.mask}: no such file {tile_path(args.mask, t)}")
+        check_output_dir(tile_path(args.out, t))
     session = Session(threads=args.threads, quiet=not args.verbose)
     session.load_stage(stage, args.subdivision, args.subdiv_levels, args.bind, args.rest_attribute)
     session.set_shader(iface, params)
@@ -97,13 +96,13 @@ def run(args: argparse.Namespace) -> int:
     for t in tiles:
         covered = session.bake("coverage", w, h, t)[..., 0] > 0
         if args.mask:
-            covered &= mask_at(args.mask.replace(UDIM_TOKEN, str(t)), args.mask_channel, w, h)
+            covered &= mask_at(tile_path(args.mask, t), args.mask_channel, w, h)
         baked[t] = (session.bake("height", w, h, t)[..., 0], covered)
     angle = dominant_angle(np.concatenate([b[0] for b in baked.values()], axis=1),
                            np.concatenate([b[1] for b in baked.values()], axis=1))
     attrs = {"ruga:compression_angle": angle, "ruga:scene": os.path.basename(scene), "ruga:frame": args.frame}
     for t, (height, _) in baked.items():
-        out = args.out.replace(UDIM_TOKEN, str(t))
+        out = tile_path(args.out, t)
         keep = os.path.splitext(out)[0] + ".height.exr"
         with tempfile.TemporaryDirectory(prefix="ruga-wrinklemap-") as tmp:
             exr = keep if args.keep_height else os.path.join(tmp, "height.exr")

@@ -32,15 +32,12 @@
 #define RUGA_WEIGHT_EXTERNAL 2
 
 // The angle (radians, from +s towards +t in UV space) map i answers along: its own parameter, or with
-// direction "map" the angle the map's file records (tools/ruga wrinklemap: metadata ruga:compression_angle, in
-// degrees), falling back to the parameter when the file has none.
-float ruga_map_angle(string file, int from_map, float angle_deg, point st)
+// direction "map" the angle its file f (st's tile of it, ruga_map_tile) records (tools/ruga wrinklemap: metadata
+// ruga:compression_angle, in degrees), falling back to the parameter when the file has none.
+float ruga_map_angle(string f, int from_map, float angle_deg)
 {
     float a = angle_deg;
-    if (from_map && file != "") {
-        float s, t;
-        string wrap;
-        string f = ruga_map_tile(file, st, s, t, wrap);
+    if (from_map && f != "") {
         float recorded = 0.0;
         if (gettextureinfo(f, "ruga:compression_angle", recorded) && isfinite(recorded))
             a = recorded;
@@ -93,7 +90,15 @@ void ruga_wrinklemaps_blend(
     ruga_sym2 cov = ruga_sym2_make(0, 0, 0);
     for (int i = 0; i < RUGA_MAPS; i++) {
         int from_map = ruga_enum("ruga_wrinklemaps", "map_direction", map_direction[i], "angle", "map", "", "", "");
-        float lambda = ruga_directional_stretch(d, ruga_map_angle(map[i], from_map, map_angle[i], uvp));
+        // st's tile of the map, resolved at most once: for its recorded direction, or for the lookup below
+        string f = "", wrap = "periodic";
+        float ms = 0.0, mt = 0.0;
+        int resolved = 0;
+        if (from_map && map[i] != "") {
+            f = ruga_map_tile(map[i], uvp, ms, mt, wrap);
+            resolved = 1;
+        }
+        float lambda = ruga_directional_stretch(d, ruga_map_angle(f, from_map, map_angle[i]));
         // a stretch within 1e-5 of 1 is the derivatives' rounding, not strain: rest gives exactly the base
         float eps = lambda > 0.0 && abs(lambda - 1.0) > 1e-5 ? 1.0 / lambda - 1.0 : 0.0;
         int curve = ruga_enum("ruga_wrinklemaps", "map_curve", map_curve[i], "smooth", "linear", "", "", "");
@@ -111,7 +116,9 @@ void ruga_wrinklemaps_blend(
         float mh;
         vector mslope;
         ruga_sym2 mcov;
-        if (!ruga_map_sample(map[i], kind, uvp, jr_s, jr_t, mh, mslope, mcov)) {
+        if (!resolved)
+            f = ruga_map_tile(map[i], uvp, ms, mt, wrap);
+        if (!ruga_map_sample(f, ms, mt, wrap, kind, uvp, jr_s, jr_t, mh, mslope, mcov)) {
             warning("ruga_wrinklemaps: map \"%s\" cannot be read as a %s map (missing, unreadable, a UDIM tile "
                     "missing, or the wrong channel count); it adds nothing", map[i], map_type[i]);
             continue;

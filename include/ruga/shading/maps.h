@@ -35,24 +35,21 @@ string ruga_map_tile(string file, point st, output float s, output float t, outp
     return concat(parts[0], format("%d", tile), parts[1]);
 }
 
-// One map at st: height (scene units per unit of the map), its slope per UV unit (dh/ds, dh/dt) and the
+// One map at st, in its tile f (ruga_map_tile: the file, the lookup coordinates s, t and the wrap mode): height (scene units per unit of the map), its slope per UV unit (dh/ds, dh/dt) and the
 // unresolved slope covariance per UV unit squared. Height maps: a bump-slopes texture (tools/ruga b2r: six
 // channels, the moments of the filtered footprint, docs/b2r.md) gives all three; a plain one-channel map its
 // filtered height and the slope of that (texture derivatives over st), with no covariance. Normal maps (RGB,
 // tangent space: x along +s, y along +t, OpenGL convention) give the slope -(n_x, n_y)/n_z per unit of rest
 // length, times the rest Jacobian's lengths per UV unit. Returns 0 (all outputs 0) when the file is missing,
 // unreadable or of the wrong channel count.
-int ruga_map_sample(string file, int kind, point st, vector dPref_ds, vector dPref_dt, output float h,
-                    output vector slope, output ruga_sym2 cov)
+int ruga_map_sample(string f, float s, float t, string wrap, int kind, point st, vector dPref_ds, vector dPref_dt,
+                    output float h, output vector slope, output ruga_sym2 cov)
 {
     h = 0.0;
     slope = vector(0);
     cov = ruga_sym2_make(0, 0, 0);
-    if (file == "")
+    if (f == "")
         return 0;
-    float s, t;
-    string wrap;
-    string f = ruga_map_tile(file, st, s, t, wrap);
     int exists = 0, nch = 0;
     gettextureinfo(f, "exists", exists);
     if (!exists || !gettextureinfo(f, "channels", nch))

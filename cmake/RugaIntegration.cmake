@@ -18,10 +18,10 @@ file(GLOB RUGA_ADDON_SOURCES CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/addon/ruga_b
      "${CMAKE_SOURCE_DIR}/addon/ruga_blender/*.toml")
 add_custom_command(
     OUTPUT "${RUGA_ADDON_ZIP}"
-    COMMAND ${_ruga_py_env} -m rugakit.addon_build -o "${RUGA_ADDON_ZIP}" ${RUGA_SHADER_OBJECTS}
+    COMMAND ${_ruga_py_env} -m rugakit.emit.addon -o "${RUGA_ADDON_ZIP}" ${RUGA_SHADER_OBJECTS}
     DEPENDS ${RUGA_SHADER_OBJECTS} ${RUGA_ADDON_SOURCES} "${CMAKE_SOURCE_DIR}/shaders/presets.json"
-            "${CMAKE_SOURCE_DIR}/tools/rugakit/addon_build.py" "${CMAKE_SOURCE_DIR}/tools/rugakit/harness.py"
-            "${CMAKE_SOURCE_DIR}/tools/rugakit/wiring.py"
+            "${CMAKE_SOURCE_DIR}/tools/rugakit/emit/addon.py" "${CMAKE_SOURCE_DIR}/tools/rugakit/contract/network.py"
+            "${CMAKE_SOURCE_DIR}/tools/rugakit/contract/wiring.py"
     COMMENT "Packing the Blender add-on ${RUGA_ADDON_ZIP}"
     VERBATIM)
 add_custom_target(addon ALL DEPENDS "${RUGA_ADDON_ZIP}")
@@ -36,8 +36,8 @@ foreach(_oso IN LISTS RUGA_SHADER_OBJECTS)
 endforeach()
 add_custom_command(
     OUTPUT ${RUGA_MTLX_OUTPUTS}
-    COMMAND ${_ruga_py_env} -m rugakit.mtlx --out "${RUGA_MTLX_DIR}" ${RUGA_SHADER_OBJECTS}
-    DEPENDS ${RUGA_SHADER_OBJECTS} ${RUGA_SHADER_SOURCES} "${CMAKE_SOURCE_DIR}/tools/rugakit/mtlx.py"
+    COMMAND ${_ruga_py_env} -m rugakit.emit.mtlx --out "${RUGA_MTLX_DIR}" ${RUGA_SHADER_OBJECTS}
+    DEPENDS ${RUGA_SHADER_OBJECTS} ${RUGA_SHADER_SOURCES} "${CMAKE_SOURCE_DIR}/tools/rugakit/emit/mtlx.py"
     COMMENT "Writing the MaterialX library ${RUGA_MTLX_DIR}/ruga"
     VERBATIM)
 add_custom_target(materialx ALL DEPENDS ${RUGA_MTLX_OUTPUTS})
@@ -56,9 +56,9 @@ foreach(_oso IN LISTS RUGA_SHADER_OBJECTS)
 endforeach()
 add_custom_command(
     OUTPUT ${RUGA_USD_DEFS}
-    COMMAND ${_ruga_py_env} -m rugakit.usdshade --definitions-only --definitions "${RUGA_USD_DEFS_DIR}"
+    COMMAND ${_ruga_py_env} -m rugakit.emit.usdshade --definitions-only --definitions "${RUGA_USD_DEFS_DIR}"
             ${RUGA_SHADER_OBJECTS}
-    DEPENDS ${RUGA_SHADER_OBJECTS} "${CMAKE_SOURCE_DIR}/tools/rugakit/usdshade.py"
+    DEPENDS ${RUGA_SHADER_OBJECTS} "${CMAKE_SOURCE_DIR}/tools/rugakit/emit/usdshade.py"
     COMMENT "Writing the USD shader definitions ${RUGA_USD_DEFS_DIR}"
     VERBATIM)
 add_custom_target(usd ALL DEPENDS ${RUGA_USD_DEFS})

@@ -20,8 +20,8 @@ else()
     set(RUGA_OSLC_COMMAND "${CMAKE_COMMAND}" -E env "RUGA_BUILD_DIR=${CMAKE_BINARY_DIR}"
         "${CMAKE_SOURCE_DIR}/tools/ruga" oslc --embedded)
     # the front end is part of the compiler: a change to it rebuilds the shaders
-    set(RUGA_OSLC_FRONTEND "${CMAKE_SOURCE_DIR}/tools/ruga" "${CMAKE_SOURCE_DIR}/tools/rugakit/oslc.py"
-        "${CMAKE_SOURCE_DIR}/tools/rugakit/toolchain.py")
+    set(RUGA_OSLC_FRONTEND "${CMAKE_SOURCE_DIR}/tools/ruga" "${CMAKE_SOURCE_DIR}/tools/rugakit/render/oslc.py"
+        "${CMAKE_SOURCE_DIR}/tools/rugakit/site/toolchain.py")
     message(STATUS "Ruga: no oslc on PATH; compiling with tools/ruga oslc (OSL embedded in bpy)")
 endif()
 

@@ -2,7 +2,7 @@
 # Copyright Contributors to the Ruga Project.
 """Runner for the declarative shader tests: ``runner.py tests/shaders/<name>``.
 
-Each test directory holds a ``test.toml`` in the render-spec format of ``ruga regress`` (rugakit.regress:
+Each test directory holds a ``test.toml`` in the render-spec format of ``ruga regress`` (rugakit.evaluate.regress:
 [[bake]], [[render]] and [[compare]] entries, ``each`` loops, reference variants), whose ``shader`` may also be
 the test's own ``test.osl``, compiled here with -Werror -I include/ -I tests/shaders/include/;
 and optionally ``check.py`` with ``def check(ctx) -> None`` that asserts against independent references
@@ -12,7 +12,7 @@ checkout, ``ctx.ruga`` the ``tools/ruga`` command, ``ctx.bake``/``ctx.render`` r
 Backends: ``backends = ["cycles", "testshade"]`` (default ``["cycles"]``) runs the same entries and checks on
 upstream OSL's testshade too (``runner.py --backend testshade DIR``; ctest registers it as
 ``testshade/<name>`` when upstream OSL is built). There a ``[[bake]]`` entry's scene names an analytic grid
-(rugakit.testshade: the ``plane_*`` scenes, ``plane_rest_centers``, ``bent_sheet``), the test shader is
+(rugakit.render.testshade: the ``plane_*`` scenes, ``plane_rest_centers``, ``bent_sheet``), the test shader is
 compiled by the upstream oslc and named shaders come from its build. An entry or a check that only makes sense
 on one backend says so: ``backends = ["cycles"]`` in the entry, or ``BACKENDS = {"check_x": ("cycles",)}`` in
 check.py (``ctx.backend`` tells a check where it runs).
@@ -38,13 +38,13 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
 sys.path.insert(0, os.path.join(REPO, "tools"))
 
-from rugakit.bpyenv import ensure_bpy_site  # noqa: E402
+from rugakit.site.bpyenv import ensure_bpy_site  # noqa: E402
 
 ensure_bpy_site()
-from rugakit import testshade  # noqa: E402
-from rugakit.paths import INCLUDE_DIR, build_dir  # noqa: E402
-from rugakit.regress import RUGA, Context, compare, load_spec, run_entries, write_html  # noqa: E402
-from rugakit.toolchain import find_tool, upstream_shader_dir  # noqa: E402
+from rugakit.render import testshade  # noqa: E402
+from rugakit.site.paths import INCLUDE_DIR, build_dir  # noqa: E402
+from rugakit.evaluate.regress import RUGA, Context, compare, load_spec, run_entries, write_html  # noqa: E402
+from rugakit.site.toolchain import find_tool, upstream_shader_dir  # noqa: E402
 
 #: test-only OSL helpers (ruga_test/helpers.h), on the include path of every test shader after include/
 TEST_INCLUDE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "shaders", "include")
@@ -53,7 +53,7 @@ TEST_INCLUDE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "sha
 
 @dataclass
 class TestContext(Context):
-    """What a test's ``check.py`` sees: rugakit.regress's Context (``bake``, ``render``, ``images``, ``repo``,
+    """What a test's ``check.py`` sees: rugakit.evaluate.regress's Context (``bake``, ``render``, ``images``, ``repo``,
     ``ruga``) with the testshade backend and the test's own compiled shaders."""
 
     shaders: dict[str, str] = field(default_factory=dict)  # backend -> the test shader (.oso or name)

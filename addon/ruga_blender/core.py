@@ -2,11 +2,12 @@
 # Copyright Contributors to the Ruga Project.
 """What the operators do, without any UI: the rest pose, the Script-node network, preset materials.
 
-The add-on ships the compiled shaders (``shaders/*.oso``), ``presets.json`` and ``network.json``, written by
-``tools/ruga addon-build`` from the project's own contract (``rugakit.harness``): the layering order of the
-shaders, which input of a later shader takes which output of an earlier one (``layer_links``) and the
-Principled BSDF socket of each preset ``material`` key (``material_sockets``); and ``wiring.py``, the same
-module the harness's ``render --beauty`` wires with (``tools/rugakit/wiring.py``): so a preset material is
+The add-on ships the compiled shaders (``shaders/*.oso``), ``presets.json`` and ``network.json`` (the layering
+order of the shaders), written by ``tools/ruga addon``, and two of rugakit's own modules as they are:
+``network.py``, the network rules (``tools/rugakit/contract/network.py``: which input of a later shader takes
+which output of an earlier one, ``layer_connections``, and the Principled BSDF socket of each preset
+``material`` key), and ``wiring.py``, the module the harness's ``render --beauty`` wires with
+(``tools/rugakit/contract/wiring.py``): so a preset material is
 wired exactly as the beauty render (bump normal and bump-to-roughness). Nothing here names a shader
 parameter: sockets come from the .oso files (Cycles' ``update_script_node``), values from presets.json.
 
@@ -23,6 +24,7 @@ import os
 
 import bpy
 
+from . import network as rules
 from . import wiring
 
 ADDON_DIR = os.path.dirname(os.path.abspath(__file__))
@@ -36,7 +38,7 @@ def _json(name: str) -> dict:
 
 
 def network() -> dict:
-    """``{"order": [...], "layer_links": {...}, "material_sockets": {...}}``."""
+    """``{"order": [...]}``: the shipped shaders in layering order."""
     return _json("network.json")
 
 
@@ -232,8 +234,6 @@ def build_network(nt: bpy.types.NodeTree, uv_map: str, shaders: list[str] | None
     inputs of their names (wiring.bind_primvars), later
     shaders fed by earlier ones (wiring.link_layers). Returns ``{shader name: node}`` (plus ``"_attribute"``,
     ``"_uv"``)."""
-    net = network()
-    links = net.get("layer_links", {})
     x, y = location
     attr = uvn = None
     made = {}
@@ -254,7 +254,7 @@ def build_network(nt: bpy.types.NodeTree, uv_map: str, shaders: list[str] | None
                 raise KeyError(f"{name} has no input '{key}'")
             _set_socket(sock, value)
         if previous is not None:
-            wiring.link_layers(nt, previous, node, links)
+            wiring.link_layers(nt, previous, node)
         made[name] = node
         previous = node
     if attr is not None:
@@ -338,7 +338,7 @@ def preset_material(preset: str, ob: bpy.types.Object | None = None, uv_map: str
     if preset not in all_presets:
         raise KeyError(f"unknown preset '{preset}' (presets: {', '.join(sorted(all_presets))})")
     spec = all_presets[preset]
-    sockets = network().get("material_sockets", {})
+    sockets = rules.MATERIAL_SOCKETS
     rest = rest_attribute or (wiring.rest_attribute(ob) if ob is not None else "") or REST_ATTRIBUTE
     mat = bpy.data.materials.new(f"Ruga {preset}")
     mat.use_nodes = True

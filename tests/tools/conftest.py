@@ -14,7 +14,7 @@ TOOLS = REPO / "tools"
 if str(TOOLS) not in sys.path:
     sys.path.insert(0, str(TOOLS))
 
-from rugakit.bpyenv import ensure_bpy_site  # noqa: E402
+from rugakit.site.bpyenv import ensure_bpy_site  # noqa: E402
 
 ensure_bpy_site()
 

@@ -7,7 +7,7 @@ holding every exemplar, the baselines each at its best scale per exemplar), and 
 Each fold's parameters are scored on its held-out region as fitted and placed there (as
 ``test_leave_one_out_beats_every_baseline`` does: the placement chosen on the fits' pattern seeds 0 and 1), the
 full fit on all five regions beside the shipped ``skin`` preset; every loss is the mean over one seed triple.
-The baselines are generated images of a fixed realisation (``fit.baseline_images``), so they do not depend on
+The baselines are generated images of a fixed realisation (``fit_results.baseline_images``), so they do not depend on
 the pattern seeds. Run (a measurement, not a test; it bakes 3 patches per candidate per seed triple)::
 
     FIT_SUMMARY=build/fit/skin256f10_summary.json FIT_OUT=build/fit/held_out.json FIT_SEEDS=5-7,20-22,23-25 \\
@@ -37,12 +37,12 @@ for p in (os.path.join(REPO, "tools"), os.path.join(REPO, "tests", "tools")):
     if p not in sys.path:
         sys.path.insert(0, p)
 
-from rugakit.bpyenv import ensure_bpy_site  # noqa: E402
+from rugakit.site.bpyenv import ensure_bpy_site  # noqa: E402
 
 ensure_bpy_site()
 
-from rugakit import fit  # noqa: E402
-from rugakit.presets import load_presets  # noqa: E402
+from rugakit.evaluate import fit_objective, fit_results  # noqa: E402
+from rugakit.contract.presets import load_presets  # noqa: E402
 from test_fitted_presets import BASELINES, PLACEMENT_SEEDS, SKINS, _placements, _table, scoring  # noqa: E402,F401
 
 
@@ -88,7 +88,7 @@ def test_score_held_out(scoring):
     for seeds in seed_sets:
         tag = f"{seeds[0]}-{seeds[-1]}"
         ship = losses(shipped, seeds)
-        out["shipped"][tag] = {"losses": ship, "objective": fit.set_loss(ship, names, 0.5)}
+        out["shipped"][tag] = {"losses": ship, "objective": fit_objective.set_loss(ship, names, 0.5)}
         for label, (path, key) in records.items():
             full, folds = _record(path, key)
             assert sorted(folds) == sorted(names), (label, sorted(folds))
@@ -100,13 +100,13 @@ def test_score_held_out(scoring):
                                                   "turns": {n: pl["turn"] for n, pl in placements[label].items()}})
             r["seeds"][tag] = {"fold_held_out": held, "fold_held_out_as_fitted": as_fitted, "fold_beats": verdict,
                                "every_fold_beats_every_baseline": all(all(v.values()) for v in verdict.values()),
-                               "full_fit": whole, "full_fit_objective": fit.set_loss(whole, names, 0.5)}
+                               "full_fit": whole, "full_fit_objective": fit_objective.set_loss(whole, names, 0.5)}
             print(f"\n{label}, seeds {tag}")
             print(_table({"fold fit, as fitted": as_fitted, "fold fit, placed": held, "full fit": whole,
                           "shipped skin": ship,
                           **{fam: {n: baselines[n][fam]["loss"] for n in names} for fam in BASELINES}}, names))
-            print(f"objective (0.5 mean + 0.5 worst): full fit {fit.set_loss(whole, names, 0.5):.4f}, shipped "
-                  f"{fit.set_loss(ship, names, 0.5):.4f}; every fold, placed, beats every baseline: "
+            print(f"objective (0.5 mean + 0.5 worst): full fit {fit_objective.set_loss(whole, names, 0.5):.4f}, shipped "
+                  f"{fit_objective.set_loss(ship, names, 0.5):.4f}; every fold, placed, beats every baseline: "
                   f"{r['seeds'][tag]['every_fold_beats_every_baseline']}")
     if os.environ.get("FIT_SHEET"):
         _placement_sheet(scoring, _record(summary, None)[1], placements["finalists"], seed_sets[0][0],
@@ -121,9 +121,9 @@ def _placement_sheet(scoring: dict[str, Any], folds: dict[str, dict[str, Any]], 
                      seed: int, path: str, size: int = 192) -> None:
     """Columns: the regions; rows: the scan, the fold's fit as fitted, placed, and placed as that scan was recorded
     (what the statistics compare; demo._scan_captures), each its seed-``seed`` bake."""
-    from rugakit.demo import _exemplar_tiles, _scan_captures
-    from rugakit.sheet import contact_sheet, save_image
-    from rugakit.texstats import Prep, display
+    from rugakit.show.demo import _exemplar_tiles, _scan_captures
+    from rugakit.io.sheet import contact_sheet, save_image
+    from rugakit.evaluate.texstats import Prep, display
 
     prep = Prep(highpass=8.0, scale=1)
     names = list(SKINS)

@@ -14,8 +14,8 @@ import pytest
 from PIL import Image
 
 from clihelp import ruga
-from rugakit import analyze
-from rugakit.texstats import Prep
+from rugakit.evaluate import analyze
+from rugakit.evaluate.texstats import Prep
 from test_iqa import SKIN, one_line_error, tool
 
 TEXEL = 0.1e-3

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from clihelp import SCENES, compile_probe, ruga
-from rugakit.harness import read_exr
+from rugakit.io.exr import read_exr
 
 W, H = 48, 40
 PLANE_SIDE = 0.1
@@ -207,9 +207,9 @@ def test_udim_tiles_and_offsets():
     edge belongs to the tile below it); ranges and lists parse, junk is refused."""
     from types import SimpleNamespace
 
-    from rugakit.bake import parse_udim, tile_path
-    from rugakit.errors import RugaError
-    from rugakit.harness import udim_offset, udim_tiles
+    from rugakit.render.bake import parse_udim, tile_path
+    from rugakit.site.errors import RugaError
+    from rugakit.io.udim import udim_offset, udim_tiles
 
     assert udim_offset(1001) == (0, 0) and udim_offset(1002) == (1, 0) and udim_offset(1011) == (0, 1)
     assert udim_offset(1020) == (9, 1)

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""rugakit.blender_gabor: Blender's Gabor Texture baked on the rest pose of compress_sweep, against facts that do not
+"""rugakit.evaluate.blender_gabor: Blender's Gabor Texture baked on the rest pose of compress_sweep, against facts that do not
 come from the module: the wavelength the scene's rest width and the requested frequency imply, the range of an
 argument, the envelope statistics of a Gaussian sum (Rayleigh) and of a phasor field (Tricard et al. 2019), and
 the rest pose (a pattern glued to it does not move between frames).
@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rugakit import folds_ref
-from rugakit.blender_gabor import GaborSession, bake_gabor
+from rugakit.reference import folds as folds_ref
+from rugakit.evaluate.blender_gabor import GaborSession, bake_gabor
 
 RES = 256
 FREQUENCY = 250.0  # cycles per metre of rest length

@@ -16,8 +16,8 @@ import pytest
 from clihelp import REPO, compile_probe, ruga
 
 sys.path.insert(0, os.path.join(REPO, "tools"))
-from rugakit.exrio import read_exr  # noqa: E402
-from rugakit.scenes import ELBOW_VIEWS  # noqa: E402
+from rugakit.io.exr import read_exr  # noqa: E402
+from rugakit.author.scenes import ELBOW_VIEWS  # noqa: E402
 
 CAM_Z = 0.1597  # scenes/plane_rest.usda: its camera at (0, 0, CAM_Z) looking down -Z at the z = 0 plane
 
@@ -81,7 +81,7 @@ def test_look_at_centre_pixel_sees_the_target(tmp_path, probe):
 
 def test_named_view_and_its_frame(tmp_path, probe):
     """--camera NAME picks the scene's camera of that name and, without --frame, the frame it is meant for;
-    the centre pixel sees a point on the camera's line of sight (eye -> target of rugakit.scenes.ELBOW_VIEWS)."""
+    the centre pixel sees a point on the camera's line of sight (eye -> target of rugakit.author.scenes.ELBOW_VIEWS)."""
     view = ELBOW_VIEWS[0]
     img, proc = _p(tmp_path, probe, "elbow", (33, 33), "--camera", view.name)
     assert f"camera {view.name} is meant for frame {view.frame:g}" in proc.stderr

@@ -15,8 +15,8 @@ import pytest
 from clihelp import REPO, SCENES, ruga
 
 sys.path.insert(0, os.path.join(REPO, "tools"))
-from rugakit.exrio import read_exr  # noqa: E402
-from rugakit.presets import load_presets  # noqa: E402
+from rugakit.io.exr import read_exr  # noqa: E402
+from rugakit.contract.presets import load_presets  # noqa: E402
 
 PLANE = os.path.join(SCENES, "plane_uniaxial_compress.usda")
 ELBOW = os.path.join(SCENES, "elbow.usda")
@@ -162,7 +162,8 @@ def test_help_shows_every_default(command):
     import argparse
     import importlib
 
-    from rugakit.cli import COMMANDS, HelpFormatter
+    from rugakit.cli import COMMANDS
+    from rugakit.contract.command import HelpFormatter
 
     module = importlib.import_module(f"rugakit.{COMMANDS[command][0]}")
     p = argparse.ArgumentParser(prog=f"ruga {command}", formatter_class=HelpFormatter)

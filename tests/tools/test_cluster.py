@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""``--scheduler`` (rugakit.cluster): frame bakes and a fit on a real ``dask.distributed.LocalCluster`` of two
+"""``--scheduler`` (rugakit.render.cluster): frame bakes and a fit on a real ``dask.distributed.LocalCluster`` of two
 worker processes, against the same commands run locally: byte-identical frames, the same fit, a worker killed in
 the middle of a task, a bad address and a scheduler that goes away."""
 

@@ -17,8 +17,8 @@ from PIL import Image
 from clihelp import DATA, REPO, RUGA, SCENES, ruga
 
 sys.path.insert(0, os.path.join(REPO, "tools"))
-from rugakit.bpyenv import ensure_bpy_site  # noqa: E402
-from rugakit.exrio import read_exr  # noqa: E402
+from rugakit.site.bpyenv import ensure_bpy_site  # noqa: E402
+from rugakit.io.exr import read_exr  # noqa: E402
 
 STUDIO = os.path.join(DATA, "studio.ocio")  # one ACES-named view: a 1/2.2 power; and Raw; scene_linear ACEScg
 BEAUTY = ["render", "elbow", "--beauty", "--camera", "inside", "--res", "48", "--spp", "4", "--no-denoise"]

@@ -11,8 +11,8 @@ import os
 import numpy as np
 import pytest
 
-from rugakit import control
-from rugakit import texstats as ts
+from rugakit.evaluate import control
+from rugakit.evaluate import texstats as ts
 from test_iqa import one_line_error, power_law_noise, tool
 
 

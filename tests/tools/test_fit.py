@@ -17,9 +17,9 @@ import time
 import numpy as np
 import pytest
 
-from rugakit import control, fit
-from rugakit.paths import resolve_shader
-from rugakit.presets import load_presets
+from rugakit.evaluate import control, fit, fit_objective, fit_results, fit_setup, fit_workers
+from rugakit.site.paths import resolve_shader
+from rugakit.contract.presets import load_presets
 from test_iqa import DATA, SKIN, one_line_error, tool
 
 SCALP = os.path.join(DATA, "skin_scalp_left_384.png")
@@ -89,7 +89,7 @@ def test_objective_is_mean_and_worst(fitted):
 
 def fit_dissim(name: str, value: float) -> float:
     """Distance from the perfect score: an index's 1 - value, a loss itself."""
-    from rugakit.texstats import METRICS
+    from rugakit.evaluate.texstats import METRICS
 
     return 1.0 - value if METRICS[name].kind == "index" else value
 
@@ -105,23 +105,23 @@ def test_leave_one_out_folds(fitted):
     for f in folds:
         assert f["train"] == [n for n in summary["exemplars"] if n != f["held_out"]]
         # the start, the generations and the placement's six turns (turn 0, the best itself, from the log)
-        assert f["evaluated"] + f["reused"] == 1 + GENERATIONS * POPSIZE + len(fit.PLACEMENT_TURNS)
+        assert f["evaluated"] + f["reused"] == 1 + GENERATIONS * POPSIZE + len(fit_results.PLACEMENT_TURNS)
         hits = [e for e in logged if e["params"] == f["params"]]
         assert hits, "the fold's best is not in the log"
         values = hits[0]["values"]
-        assert fit.exemplar_losses(values, scales)[f["held_out"]] == pytest.approx(f["held_out_loss"])
+        assert fit_objective.exemplar_losses(values, scales)[f["held_out"]] == pytest.approx(f["held_out_loss"])
         # the fold's objective is the training exemplar's loss alone (mean = worst of one)
-        assert fit.exemplar_losses(values, scales)[f["train"][0]] == pytest.approx(f["train_loss"])
+        assert fit_objective.exemplar_losses(values, scales)[f["train"][0]] == pytest.approx(f["train_loss"])
         # --place-held-out: each turn of the best's direction scored on the held-out exemplar, found in the log
         pl = f["placement"]
         for t, loss in pl["losses"].items():
-            turned = fit.turn_direction(f["params"], float(t))
+            turned = fit_results.turn_direction(f["params"], float(t))
             got = [e for e in logged if e["params"] == turned]
             assert got, t
-            assert fit.exemplar_losses(got[0]["values"], scales)[f["held_out"]] == pytest.approx(loss)
+            assert fit_objective.exemplar_losses(got[0]["values"], scales)[f["held_out"]] == pytest.approx(loss)
         assert pl["losses"]["0"] == pytest.approx(f["held_out_loss"])
         assert pl["losses"][f"{pl['turn']:g}"] == min(pl["losses"].values()) == pl["loss"]
-        assert pl["params"] == fit.turn_direction(f["params"], pl["turn"])
+        assert pl["params"] == fit_results.turn_direction(f["params"], pl["turn"])
     assert "leave one out" in fitted["stdout"] and "placed" in fitted["stdout"]
 
 
@@ -143,7 +143,7 @@ def test_rerun_with_the_log_evaluates_nothing(fitted):
     # loaded machine, 112 s against half of a 194 s fit, while the rerun baked nothing)
     # a torn last line (an interrupted append) is ignored, and the evaluation it held is redone
     (d / "fit.jsonl").write_text("\n".join(lines[:-1]) + "\n" + lines[-1][:40])
-    log = fit.Log(str(d / "fit.jsonl"))
+    log = fit_workers.Log(str(d / "fit.jsonl"))
     assert log.skipped == 1 and len(log.entries) == n - 1
 
 
@@ -154,27 +154,27 @@ def test_fitted_beats_its_start_and_gabor_noise(fitted):
     presets, fitted with a real budget, are held to every baseline in test_fitted_presets.py)."""
     entry = json.loads((fitted["dir"] / "fitted.json").read_text())
     summary = json.loads((fitted["dir"] / "summary.json").read_text())
-    report = control.run_control(fit.control_files([SKIN, SCALP], "skin", RES), RES)
+    report = control.run_control(fit_setup.control_files([SKIN, SCALP], "skin", RES), RES)
     trusted = report["trusted"]
     assert trusted == summary["trusted"]  # the same control group as the fit's
-    scales = fit.control_scales(report)
+    scales = fit_objective.control_scales(report)
     shader = fitted["shader"]
     exemplars = [["forehead", os.path.abspath(SKIN)], ["scalp", os.path.abspath(SCALP)]]
-    config = {"exemplars": exemplars, "shader": shader, "shader_sha": fit.file_digest(shader), "output": "micro_height",
-              "res": RES, "texel": fit.DEFAULT_TEXEL, "prep": {"highpass": 8.0, "scale": 2},
+    config = {"exemplars": exemplars, "shader": shader, "shader_sha": fit_workers.file_digest(shader), "output": "micro_height",
+              "res": RES, "texel": fit_setup.DEFAULT_TEXEL, "prep": {"highpass": 8.0, "scale": 2},
               "metrics": trusted, "pattern_seeds": [HELD_OUT_SEED], "threads": 2}
-    worker = fit.Worker(config)
+    worker = fit_workers.Worker(config)
     names = [n for n, _ in exemplars]
 
     def objective(losses: dict[str, float]) -> float:
-        return fit.set_loss(losses, names, 0.5)
+        return fit_objective.set_loss(losses, names, 0.5)
 
     scores = {
-        "fitted": objective(fit.exemplar_losses(worker.evaluate(entry["ruga_microstructure"]), scales)),
-        f"preset {START}": objective(fit.exemplar_losses(
+        "fitted": objective(fit_objective.exemplar_losses(worker.evaluate(entry["ruga_microstructure"]), scales)),
+        f"preset {START}": objective(fit_objective.exemplar_losses(
             worker.evaluate(load_presets()[START]["ruga_microstructure"]), scales)),
     }
-    baselines = fit.score_baselines(exemplars, config, scales)
+    baselines = fit_results.score_baselines(exemplars, config, scales)
     for family in baselines["forehead"]:
         scores[family] = objective({n: baselines[n][family]["loss"] for n in names})
     print("\n".join(f"{k:40s} {v:.4f}" for k, v in scores.items()), f"\ntrusted: {', '.join(trusted)}")
@@ -185,7 +185,7 @@ def test_fitted_beats_its_start_and_gabor_noise(fitted):
 
 
 def test_search_space_round_trip():
-    dims = [fit.Dim("cell_density", 100.0, 10000.0, True), fit.Dim("sigma_t", 0.0, 0.3), fit.Dim("direction", 0.0, 180.0)]
+    dims = [fit_objective.Dim("cell_density", 100.0, 10000.0, True), fit_objective.Dim("sigma_t", 0.0, 0.3), fit_objective.Dim("direction", 0.0, 180.0)]
     for d, v in zip(dims, (2500.0, 0.05, [0.0, 1.0, 0.0])):
         u = d.unit(v)
         assert 0.0 <= u <= 1.0
@@ -204,12 +204,12 @@ def test_drop_distortion_octaves_keeps_the_kept_octaves_displacements():
         return [q["distortion"] * x / sum(w) for x in w]
 
     for keep in (1, 2, 3, 4):
-        d = fit.drop_distortion_octaves(p, keep)
+        d = fit_results.drop_distortion_octaves(p, keep)
         assert d["distortion_octaves"] == keep and d["cell_density"] == 400.0
         assert np.allclose(displacements(d), displacements(p)[:keep], rtol=1e-5)
     for bad in (0, 5):
         with pytest.raises(ValueError):
-            fit.drop_distortion_octaves(p, bad)
+            fit_results.drop_distortion_octaves(p, bad)
 
 
 def test_fit_errors(tmp_path):
@@ -263,18 +263,18 @@ def test_capture_applies_to_the_named_exemplars():
     """``--capture`` items: without a name every exemplar, later items override earlier ones, ``none`` removes; the
     references then compare a candidate as each exemplar's recording would have stored it (and the others share
     the plain features)."""
-    from rugakit.texstats import Capture, Prep, compare_features, features_of, select_metrics
+    from rugakit.evaluate.texstats import Capture, Prep, compare_features, features_of, select_metrics
 
     names = ["skin", "leather"]
     jpeg = Capture(bits=8, jpeg=90).as_dict()
-    assert fit.parse_captures(["jpeg:90"], names, 8.0) == {"skin": jpeg, "leather": jpeg}
-    assert fit.parse_captures(["jpeg:90", "leather=none"], names, 8.0) == {"skin": jpeg}
-    assert fit.parse_captures(["skin,leather=8bit", "skin=jpeg:90"], names, 8.0) == {
+    assert fit_setup.parse_captures(["jpeg:90"], names, 8.0) == {"skin": jpeg, "leather": jpeg}
+    assert fit_setup.parse_captures(["jpeg:90", "leather=none"], names, 8.0) == {"skin": jpeg}
+    assert fit_setup.parse_captures(["skin,leather=8bit", "skin=jpeg:90"], names, 8.0) == {
         "skin": jpeg, "leather": Capture(bits=8).as_dict()}
     leather = os.path.join(DATA, "leather037_roughness_512.png")
     config = {"exemplars": [["skin", SKIN], ["leather", leather]], "prep": {"highpass": 8.0, "scale": 2},
               "metrics": ["psd", "lbp"], "capture": {"skin": jpeg}}
-    refs = fit.References(config)
+    refs = fit_workers.References(config)
     img = np.random.default_rng(0).normal(size=(128, 128))
     got = refs.compare(img, "noise")
     metrics, prep = select_metrics(["psd", "lbp"]), Prep()
@@ -285,16 +285,16 @@ def test_capture_applies_to_the_named_exemplars():
     leather_ref = features_of(prep.apply(control.load_exemplar(leather)), metrics)
     want_leather = compare_features(leather_ref, features_of(prep.apply(img), metrics), metrics)
     assert got == {"skin": want_skin, "leather": want_leather}
-    plain = fit.References({**config, "capture": {}}).compare(img, "noise")
+    plain = fit_workers.References({**config, "capture": {}}).compare(img, "noise")
     assert plain["leather"] == got["leather"] and plain["skin"] != got["skin"]
 
 
-def _toy_setup(tmp_path) -> "fit.FitSetup":
+def _toy_setup(tmp_path) -> "fit_setup.FitSetup":
     """A FitSetup over two float parameters whose evaluation is an analytic function (no renderer)."""
     ex = tmp_path / "a.txt"
     ex.write_text("exemplar")
-    dims = [fit.Dim("jitter", 0.0, 1.0), fit.Dim("furrow_profile", 0.0, 1.0)]
-    return fit.FitSetup(exemplars=[("a", str(ex))], shader="toy", iface=None, base={"jitter": 0.2, "furrow_profile": 0.2},
+    dims = [fit_objective.Dim("jitter", 0.0, 1.0), fit_objective.Dim("furrow_profile", 0.0, 1.0)]
+    return fit_setup.FitSetup(exemplars=[("a", str(ex))], shader="toy", iface=None, base={"jitter": 0.2, "furrow_profile": 0.2},
                         preset_params={}, preset={}, preset_name="toy", dims=dims, config={"toy": 1},
                         scales={"psd": (0.0, 1.0)}, report={}, train=["a"])
 
@@ -321,12 +321,12 @@ def test_restarts_keep_the_best_of_every_search(tmp_path, monkeypatch):
     monkeypatch.setattr(fit, "evaluate_task", fake_task)
     fs = _toy_setup(tmp_path)
     assert np.allclose(fit.restart_start(2, seed, 1), b)
-    log = fit.Log(str(tmp_path / "log.jsonl"))
-    one = fit.run_fit(fs, 3, 6, 0.1, seed, log, fit.Pool(1))
+    log = fit_workers.Log(str(tmp_path / "log.jsonl"))
+    one = fit.run_fit(fs, 3, 6, 0.1, seed, log, fit_workers.Pool(1))
     assert one["best"]["loss"] >= 0.5 and one["restarts"] == [one["best"]["loss"]]
     assert one["evaluated"] == 1 + 3 * 6 and one["reused"] == 0
     calls.clear()
-    three = fit.run_fit(fs, 3, 6, 0.1, seed, log, fit.Pool(1), restarts=3)
+    three = fit.run_fit(fs, 3, 6, 0.1, seed, log, fit_workers.Pool(1), restarts=3)
     # restart 1 is the single search, every candidate from the log; restarts 2 and 3 are new (start + 3 x 6 each)
     assert three["reused"] == 1 + 3 * 6 and three["evaluated"] == len(calls) == 2 * (1 + 3 * 6)
     assert three["restarts"][0] == one["best"]["loss"] and len(three["restarts"]) == 3
@@ -338,9 +338,9 @@ def test_restarts_keep_the_best_of_every_search(tmp_path, monkeypatch):
         r = int(e["label"].split()[1].split("/")[0]) - 1
         assert np.allclose(e["u"], np.random.default_rng([seed, r]).uniform(0.0, 1.0, 2))
     # reproducible: the same call on a fresh log gives the same best, a rerun on the full log evaluates nothing
-    again = fit.run_fit(fs, 3, 6, 0.1, seed, fit.Log(str(tmp_path / "fresh.jsonl")), fit.Pool(1), restarts=3)
+    again = fit.run_fit(fs, 3, 6, 0.1, seed, fit_workers.Log(str(tmp_path / "fresh.jsonl")), fit_workers.Pool(1), restarts=3)
     assert again["best"]["params"] == three["best"]["params"]
-    replay = fit.run_fit(fs, 3, 6, 0.1, seed, log, fit.Pool(1), restarts=3)
+    replay = fit.run_fit(fs, 3, 6, 0.1, seed, log, fit_workers.Pool(1), restarts=3)
     assert replay["evaluated"] == 0 and replay["best"]["params"] == three["best"]["params"]
 
 
@@ -378,15 +378,15 @@ def test_finalists_choose_again_on_more_seeds(tmp_path, monkeypatch):
     import dataclasses
 
     fs = dataclasses.replace(_toy_setup(tmp_path), config={"toy": 1, "pattern_seeds": [0, 1]})
-    plain_log = fit.Log(str(tmp_path / "plain.jsonl"))
-    plain = fit.run_fit(fs, gens, pop, 0.15, seed, plain_log, fit.Pool(1), restarts=2)
-    off = fit.run_fit(fs, gens, pop, 0.15, seed, fit.Log(None), fit.Pool(1), restarts=2, finalists=0,
+    plain_log = fit_workers.Log(str(tmp_path / "plain.jsonl"))
+    plain = fit.run_fit(fs, gens, pop, 0.15, seed, plain_log, fit_workers.Pool(1), restarts=2)
+    off = fit.run_fit(fs, gens, pop, 0.15, seed, fit_workers.Log(None), fit_workers.Pool(1), restarts=2, finalists=0,
                       finalist_seeds=[2, 3])
     assert plain["finalists"] is None and off["finalists"] is None and off["best"] == plain["best"]  # 0: off
 
-    log = fit.Log(str(tmp_path / "log.jsonl"))
+    log = fit_workers.Log(str(tmp_path / "log.jsonl"))
     calls.clear()
-    res = fit.run_fit(fs, gens, pop, 0.15, seed, log, fit.Pool(1), restarts=2, finalists=n, finalist_seeds=[2, 3])
+    res = fit.run_fit(fs, gens, pop, 0.15, seed, log, fit_workers.Pool(1), restarts=2, finalists=n, finalist_seeds=[2, 3])
     assert res["restarts"] == plain["restarts"]  # the searches are untouched
     rec = res["finalists"]
     assert rec["pattern_seeds"] == [0, 1] and rec["seeds"] == [2, 3]
@@ -413,13 +413,13 @@ def test_finalists_choose_again_on_more_seeds(tmp_path, monkeypatch):
 
     # replay: nothing evaluated; a run stopped during the re-scoring resumes with the finalists it lacks
     calls.clear()
-    again = fit.run_fit(fs, gens, pop, 0.15, seed, fit.Log(log.path), fit.Pool(1), restarts=2, finalists=n,
+    again = fit.run_fit(fs, gens, pop, 0.15, seed, fit_workers.Log(log.path), fit_workers.Pool(1), restarts=2, finalists=n,
                         finalist_seeds=[2, 3])
     assert not calls and again["evaluated"] == 0 and again["finalists"] == rec and again["best"] == res["best"]
     lines = (tmp_path / "log.jsonl").read_text().splitlines()
     (tmp_path / "stopped.jsonl").write_text("\n".join(lines[:-3]) + "\n")  # the last 3 finalists not yet baked
     calls.clear()
-    resumed = fit.run_fit(fs, gens, pop, 0.15, seed, fit.Log(str(tmp_path / "stopped.jsonl")), fit.Pool(1),
+    resumed = fit.run_fit(fs, gens, pop, 0.15, seed, fit_workers.Log(str(tmp_path / "stopped.jsonl")), fit_workers.Pool(1),
                           restarts=2, finalists=n, finalist_seeds=[2, 3])
     assert resumed["evaluated"] == len(calls) == 3 and all(s == [2, 3] for _, s in calls)
     assert resumed["finalists"] == rec and resumed["best"]["params"] == res["best"]["params"]
@@ -446,14 +446,14 @@ def test_turn_direction_turns_about_the_normal():
     """turn_direction rotates the direction in the rest plane (x, y) by the angle, counter-clockwise, keeping its
     length and z; closed forms for the quarter and sixth turns."""
     p = {"direction": [1.0, 0.0, 0.0], "jitter": 0.5}
-    assert fit.turn_direction(p, 90)["direction"] == pytest.approx([0.0, 1.0, 0.0], abs=1e-9)
-    assert fit.turn_direction(p, 30)["direction"] == pytest.approx([math.sqrt(3) / 2, 0.5, 0.0], abs=1e-6)
-    q = fit.turn_direction({"direction": [0.6, 0.8, 0.25]}, 150)
+    assert fit_results.turn_direction(p, 90)["direction"] == pytest.approx([0.0, 1.0, 0.0], abs=1e-9)
+    assert fit_results.turn_direction(p, 30)["direction"] == pytest.approx([math.sqrt(3) / 2, 0.5, 0.0], abs=1e-6)
+    q = fit_results.turn_direction({"direction": [0.6, 0.8, 0.25]}, 150)
     a = math.radians(150)
     assert q["direction"] == pytest.approx([0.6 * math.cos(a) - 0.8 * math.sin(a),
                                            0.6 * math.sin(a) + 0.8 * math.cos(a), 0.25], abs=1e-6)
-    assert fit.turn_direction(p, 0) == p and fit.turn_direction(p, 60)["jitter"] == 0.5
-    assert fit.PLACEMENT_TURNS == (0, 30, 60, 90, 120, 150)  # the half turn, since the direction's sign is irrelevant
+    assert fit_results.turn_direction(p, 0) == p and fit_results.turn_direction(p, 60)["jitter"] == 0.5
+    assert fit_results.PLACEMENT_TURNS == (0, 30, 60, 90, 120, 150)  # the half turn, since the direction's sign is irrelevant
 
 
 def test_placement_picks_the_turn_nearest_the_regions_lines(tmp_path, monkeypatch):
@@ -480,28 +480,28 @@ def test_placement_picks_the_turn_nearest_the_regions_lines(tmp_path, monkeypatc
     monkeypatch.setattr(fit, "evaluate_task", fake_task)
     toy = _toy_setup(tmp_path)
     fs = dataclasses.replace(toy, exemplars=[("a", toy.exemplars[0][1]), ("b", toy.exemplars[0][1])], train=["a"],
-                             dims=[fit.Dim("jitter", 0.0, 1.0), fit.Dim("direction", 0.0, 180.0)],
+                             dims=[fit_objective.Dim("jitter", 0.0, 1.0), fit_objective.Dim("direction", 0.0, 180.0)],
                              base={"jitter": 0.2, "direction": [1.0, 0.0, 0.0]},
                              config={"toy": 1, "pattern_seeds": [0, 1]})
-    log = fit.Log(str(tmp_path / "log.jsonl"))
-    res = fit.run_fit(fs, 6, 8, 0.2, 3, log, fit.Pool(1), place="b")
+    log = fit_workers.Log(str(tmp_path / "log.jsonl"))
+    res = fit.run_fit(fs, 6, 8, 0.2, 3, log, fit_workers.Pool(1), place="b")
     best = res["best"]["params"]
     assert abs(angle(best) - 20.0) < 12.0, angle(best)  # the fit found a's lines, not b's
     pl = res["placement"]
     assert pl["turn"] == 90 and list(pl["losses"]) == ["0", "30", "60", "90", "120", "150"]
     for t, v in pl["losses"].items():
-        turned = fit.turn_direction(best, float(t))
+        turned = fit_results.turn_direction(best, float(t))
         assert v == pytest.approx(off(turned, 100.0) + (best["jitter"] - 0.5) ** 2, abs=1e-9), t
-    assert pl["params"] == fit.turn_direction(best, 90) and pl["direction"] == pl["params"]["direction"]
+    assert pl["params"] == fit_results.turn_direction(best, 90) and pl["direction"] == pl["params"]["direction"]
     assert "finalist_loss" not in pl
-    again = fit.run_fit(fs, 6, 8, 0.2, 3, fit.Log(log.path), fit.Pool(1), place="b")
+    again = fit.run_fit(fs, 6, 8, 0.2, 3, fit_workers.Log(log.path), fit_workers.Pool(1), place="b")
     assert again["evaluated"] == 0 and again["placement"] == pl
-    with_finalists = fit.run_fit(fs, 6, 8, 0.2, 3, fit.Log(log.path), fit.Pool(1), place="b", finalists=3,
+    with_finalists = fit.run_fit(fs, 6, 8, 0.2, 3, fit_workers.Log(log.path), fit_workers.Pool(1), place="b", finalists=3,
                                  finalist_seeds=[2, 3])
     wp = with_finalists["placement"]
     assert wp["finalist_seeds"] == [2, 3]
     assert wp["finalist_loss"] == pytest.approx(off(wp["params"], 100.0) + (wp["params"]["jitter"] - 0.5) ** 2)
-    assert fit.run_fit(fs, 6, 8, 0.2, 3, log, fit.Pool(1))["placement"] is None  # off unless asked
+    assert fit.run_fit(fs, 6, 8, 0.2, 3, log, fit_workers.Pool(1))["placement"] is None  # off unless asked
 
 
 def test_place_held_out_errors(tmp_path):

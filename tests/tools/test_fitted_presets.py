@@ -22,10 +22,10 @@ import shutil
 import numpy as np
 import pytest
 
-from rugakit import control, fit
-from rugakit.paths import REPO_ROOT, resolve_shader
-from rugakit.presets import load_presets
-from rugakit.texstats import Capture
+from rugakit.evaluate import control, fit_objective, fit_results, fit_setup, fit_workers
+from rugakit.site.paths import REPO_ROOT, resolve_shader
+from rugakit.contract.presets import load_presets
+from rugakit.evaluate.texstats import Capture
 
 DATA = os.path.join(REPO_ROOT, "data")
 SKINS = {n: os.path.join(DATA, f) for n, f in (
@@ -58,14 +58,14 @@ def scoring(tmp_path_factory):
     for texture, group in (("skin", SKINS), ("leather", LEATHERS)):
         files += [(texture, p) for p in group.values() if all(p != q for _, q in files)]
     report = control.run_control(files, CROP, negate=LEATHERS.values())
-    scales = fit.control_scales(report)
+    scales = fit_objective.control_scales(report)
     exemplars = [[n, p] for n, p in {**SKINS, **LEATHERS}.items()]
-    config = {"exemplars": exemplars, "shader": shader, "shader_sha": fit.file_digest(shader),
-              "output": "micro_height", "res": RES, "texel": fit.DEFAULT_TEXEL, "prep": {"highpass": 8.0, "scale": 2},
+    config = {"exemplars": exemplars, "shader": shader, "shader_sha": fit_workers.file_digest(shader),
+              "output": "micro_height", "res": RES, "texel": fit_setup.DEFAULT_TEXEL, "prep": {"highpass": 8.0, "scale": 2},
               "metrics": report["trusted"], "pattern_seeds": HELD_OUT_SEEDS, "threads": 2,
               "negate": list(LEATHERS), "capture": {n: CAPTURE.as_dict() for n in SKINS}}
-    worker = fit.Worker(config)
-    baselines = fit.score_baselines(exemplars, config, scales)
+    worker = fit_workers.Worker(config)
+    baselines = fit_results.score_baselines(exemplars, config, scales)
 
     memo: dict[str, dict[str, float]] = {}
 
@@ -74,7 +74,7 @@ def scoring(tmp_path_factory):
         (by another test, or placed on several regions) are not baked again."""
         k = json.dumps([params, list(seeds)], sort_keys=True)
         if k not in memo:
-            memo[k] = fit.exemplar_losses(worker.evaluate(params, seeds), scales)
+            memo[k] = fit_objective.exemplar_losses(worker.evaluate(params, seeds), scales)
         return dict(memo[k])
 
     print(f"trusted: {', '.join(report['trusted'])}")
@@ -101,28 +101,28 @@ def _record() -> dict:
 
 def _folds(record: dict) -> dict[str, dict]:
     """Each fold's parameters as the shipped preset's procedure ships a fit: with the record's cost "budget" (the
-    distortion's first octaves only, fit.drop_distortion_octaves), so a fold is scored as its full fit ships."""
+    distortion's first octaves only, fit_results.drop_distortion_octaves), so a fold is scored as its full fit ships."""
     octaves = record["budget"]["distortion_octaves"]
-    return {f["held_out"]: fit.drop_distortion_octaves({**f["params"], **ORIGINAL}, octaves)
+    return {f["held_out"]: fit_results.drop_distortion_octaves({**f["params"], **ORIGINAL}, octaves)
             for f in record["leave_one_out"]}
 
 
 def _original_fit(record: dict) -> dict:
     """skin_fit.json's fit as it shipped before the refit: the fit, the literature octave, the cost budget."""
-    expected = fit.drop_distortion_octaves({**record["fitted"], **record["literature_octave"]},
+    expected = fit_results.drop_distortion_octaves({**record["fitted"], **record["literature_octave"]},
                                            record["budget"]["distortion_octaves"])
     return {**load_presets()["skin"]["ruga_microstructure"], **expected, **ORIGINAL}
 
 
-#: The placement of each fold's fit on its held-out region (fit.choose_placement) is chosen on the fits' own
+#: The placement of each fold's fit on its held-out region (fit_results.choose_placement) is chosen on the fits' own
 #: pattern seeds, then scored on HELD_OUT_SEEDS: the choice never sees the seeds it is scored on.
 PLACEMENT_SEEDS = [0, 1]
 
 
 def _placements(scoring, folds: dict[str, dict]) -> dict[str, dict]:
     """Each fold's fit placed on its held-out region: its contrast's direction turned by the best of
-    fit.PLACEMENT_TURNS there, by that region's loss on PLACEMENT_SEEDS."""
-    return {held: fit.choose_placement(p, lambda cands, h=held: [scoring["losses"](c, PLACEMENT_SEEDS)[h]
+    fit_results.PLACEMENT_TURNS there, by that region's loss on PLACEMENT_SEEDS."""
+    return {held: fit_results.choose_placement(p, lambda cands, h=held: [scoring["losses"](c, PLACEMENT_SEEDS)[h]
                                                                     for c in cands])
             for held, p in folds.items()}
 
@@ -217,7 +217,7 @@ def test_original_fit_is_the_committed_fit():
     # the added octave's cells: the literature's 100-250 um corneocyte clusters (plateaus 0.5 / density apart,
     # docs/evaluation.md), below the scan's 2-texel scale of 0.24 mm
     plateau = 0.5 / (original["cell_density"] * original["cell_lacunarity"])
-    assert 100e-6 <= plateau <= 250e-6 and plateau < 2 * fit.DEFAULT_TEXEL, plateau
+    assert 100e-6 <= plateau <= 250e-6 and plateau < 2 * fit_setup.DEFAULT_TEXEL, plateau
 
 
 def test_shipped_skin_preset_is_the_committed_refit():

@@ -22,9 +22,10 @@ import numpy as np
 import pytest
 
 from clihelp import SCENES
-from rugakit.harness import Session, ShaderInterface
-from rugakit.paths import available_shaders, build_dir
-from rugakit.usdmesh import read_stage
+from rugakit.render.harness import Session
+from rugakit.contract.interface import ShaderInterface
+from rugakit.site.paths import available_shaders, build_dir
+from rugakit.io.usdmesh import read_stage
 
 STRING_VARIANTS = int(os.environ.get("RUGA_FUZZ_VARIANTS", "2"))
 #: The geometries the random and junk enum strings (variants 1 and up) are crossed with: the undamaged plane and

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from clihelp import REPO
-from rugakit.presets import load_presets
+from rugakit.contract.presets import load_presets
 
 TOOLS = os.path.join(REPO, "tools")
 
@@ -67,15 +67,15 @@ def small_renderer(sc, work, width, height):
 SCRIPT = r'''
 import json, os, sys
 sys.path.insert(0, os.environ["RUGA_TOOLS"])
-from rugakit.bpyenv import ensure_bpy_site
+from rugakit.site.bpyenv import ensure_bpy_site
 ensure_bpy_site()
 import numpy as np
-from rugakit.fdio import silenced
+from rugakit.site.fdio import silenced
 with silenced():
     import bpy
     bpy.ops.wm.read_factory_settings(use_empty=True)
 from mathutils import Matrix, Vector
-from rugakit.usdmesh import read_stage
+from rugakit.io.usdmesh import read_stage
 # MESH_HELPER
 
 out = {}
@@ -233,8 +233,9 @@ def wiring_of(nt):
     maths = sorted((n.operation, n.use_clamp, round(n.inputs[1].default_value, 6)) for n in nt.nodes if n.bl_idname == "ShaderNodeMath")
     return links, maths
 addon_wiring = wiring_of(mat.node_tree)
-from rugakit.harness import Session, ShaderInterface
-from rugakit.presets import load_presets, preset_params
+from rugakit.render.harness import Session
+from rugakit.contract.interface import ShaderInterface
+from rugakit.contract.presets import load_presets, preset_params
 session = Session(threads=2)
 layers = []
 for name in ("ruga_wrinkles", "ruga_microstructure"):
@@ -248,7 +249,7 @@ print("RESULT " + json.dumps(out))
 
 def _addon_build(*args: str) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONPATH=TOOLS)
-    return subprocess.run([sys.executable, "-m", "rugakit.addon_build", *args], capture_output=True, text=True, env=env)
+    return subprocess.run([sys.executable, "-m", "rugakit.emit.addon", *args], capture_output=True, text=True, env=env)
 
 
 @pytest.fixture(scope="module")
@@ -261,20 +262,20 @@ def addon_zip(tmp_path_factory) -> str:
 
 
 def test_zip_contents(addon_zip, repo):
-    from rugakit.paths import available_shaders
+    from rugakit.site.paths import available_shaders
 
     with zipfile.ZipFile(addon_zip) as zf:
         names = set(zf.namelist())
         net = json.loads(zf.read("network.json"))
         presets = json.loads(zf.read("presets.json"))
-    assert {"blender_manifest.toml", "__init__.py", "core.py", "wiring.py", "presets.json", "network.json"} <= names
-    with zipfile.ZipFile(addon_zip) as zf:  # the harness's wiring module, not a copy that could drift
-        assert zf.read("wiring.py") == open(os.path.join(repo, "tools", "rugakit", "wiring.py"), "rb").read()
+    assert {"blender_manifest.toml", "__init__.py", "core.py", "wiring.py", "network.py", "presets.json",
+            "network.json"} <= names
+    with zipfile.ZipFile(addon_zip) as zf:  # the harness's wiring module and network rules, not copies that could drift
+        assert zf.read("wiring.py") == open(os.path.join(repo, "tools", "rugakit", "contract", "wiring.py"), "rb").read()
+        assert zf.read("network.py") == open(os.path.join(repo, "tools", "rugakit", "contract", "network.py"),
+                                             "rb").read()
     assert {f"shaders/{s}.oso" for s in available_shaders()} <= names
     assert net["order"] == ["ruga_wrinklemaps", "ruga_wrinkles", "ruga_microstructure"]  # maps under folds under micro
-    from rugakit.harness import LAYER_LINKS, MATERIAL_SOCKETS
-
-    assert net["layer_links"] == LAYER_LINKS and net["material_sockets"] == MATERIAL_SOCKETS
     # every preset resolved over its base, so the add-on needs no inheritance rules of its own
     assert presets["presets"] == load_presets(os.path.join(repo, "shaders", "presets.json"))
     assert presets["presets"]["skin_eyes"]["material"] == presets["presets"]["skin"]["material"]
@@ -318,7 +319,8 @@ def test_install_operators_and_render(addon_zip, tmp_path):
     for shader in ("ruga_wrinkles", "ruga_microstructure"):
         assert ("ShaderNodeAttribute", "Vector", shader, "Pref") in links
         assert ("ShaderNodeUVMap", "UV", shader, "st") in links
-    from rugakit.harness import LAYER_LINKS, ShaderInterface
+    from rugakit.contract.network import LAYER_LINKS
+    from rugakit.contract.interface import ShaderInterface
 
     micro, wrinkles = ShaderInterface.load("ruga_microstructure"), ShaderInterface.load("ruga_wrinkles")
     for inp, out in LAYER_LINKS.items():  # every link the two layers' interfaces allow
@@ -368,10 +370,10 @@ ICT_FACE = os.path.join(REPO, "data", "ict_face", "ict_face_expressions.usdc")
 FACE_PREAMBLE = r'''
 import json, os, sys
 sys.path.insert(0, os.environ["RUGA_TOOLS"])
-from rugakit.bpyenv import ensure_bpy_site
+from rugakit.site.bpyenv import ensure_bpy_site
 ensure_bpy_site()
 import numpy as np
-from rugakit.fdio import silenced
+from rugakit.site.fdio import silenced
 with silenced():
     import bpy
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -383,7 +385,7 @@ with silenced():
 
 FACE_SCRIPT = FACE_PREAMBLE + r'''
 from mathutils import Vector
-from rugakit.usdmesh import read_stage
+from rugakit.io.usdmesh import read_stage
 out = {}
 # the head as an artist would have it: the neutral mesh, the surprise expression (frame 7) as a shape key
 neutral, surprise = read_stage(asset, frame=1).meshes[0], read_stage(asset, frame=7).meshes[0]
@@ -566,7 +568,7 @@ def test_strain_layer_one_click(addon_zip, tmp_path):
     """The per-vertex strain of tools/ruga strain through Blender's USD importer: the time-sampled primvars arrive as
     point attributes that play back per frame (0 at rest, the frame's strain at the bend; read here with pxr), and
     the one-click material links each into the ruga_wrinkles input of its name through an Attribute node's Vector."""
-    from rugakit.usdmesh import read_stage
+    from rugakit.io.usdmesh import read_stage
 
     layer = tmp_path / "elbow_strain.usda"
     proc = subprocess.run([os.path.join(REPO, "tools", "ruga"), "strain", os.path.join(REPO, "scenes", "elbow.usda"),
@@ -587,7 +589,7 @@ def test_ict_face_regions_one_click(addon_zip, tmp_path):
     """The painted skin regions (ict_face_regions.usda, tools/ruga facemask) through Blender's USD importer:
     the primvars region and region2 arrive as point attributes with the layer's values (read here with pxr), and
     the one-click material links each into the ruga_wrinkles input of its name through an Attribute node's Fac."""
-    from rugakit.usdmesh import read_stage
+    from rugakit.io.usdmesh import read_stage
 
     r = _run_face_script(REGIONS_SCRIPT, addon_zip, tmp_path, ICT_REGIONS)
     assert {"region", "region2"} <= set(r["attributes"]), r["attributes"]

@@ -16,7 +16,7 @@ from clihelp import INCLUDE, REPO, ruga
 TOOLS = os.path.join(REPO, "tools")
 
 BAD_PROBE = r"""
-// Violates every RenderMan pattern rule the lint knows (one per line, see RULES in tools/rugakit/lint.py).
+// Violates every RenderMan pattern rule the lint knows (one per line, see RULES in tools/rugakit/emit/lint.py).
 surface bad_probe(
     float k = 5 [[ float min = 0, float max = 1 ]],                     // metadata-missing, range
     string mode = "c" [[ string label = "Mode", string help = "h", string page = "P", string widget = "popup",
@@ -76,7 +76,7 @@ shader good_probe
 
 def lint(*args: str) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONPATH=TOOLS)
-    return subprocess.run([sys.executable, "-m", "rugakit.lint", *args], capture_output=True, text=True, env=env)
+    return subprocess.run([sys.executable, "-m", "rugakit.emit.lint", *args], capture_output=True, text=True, env=env)
 
 
 def _probe(tmp_path, name: str, text: str, *defines: str) -> str:
@@ -105,7 +105,7 @@ def test_bad_probe_trips_every_rule(tmp_path):
     assert proc.returncode == 1, proc.stdout + proc.stderr
     findings = json.loads(proc.stdout)[0]["findings"]
     rules = {f["rule"] for f in findings}
-    from rugakit.lint import RULES
+    from rugakit.emit.lint import RULES
 
     # every rule but the one about a present rfm_nodeid's value (the probe has none: test_rfm_nodeid_values)
     want = set(RULES) - {"rfm-nodeid-value"}
@@ -168,7 +168,7 @@ def test_rfm_nodeid_values(tmp_path, nodeid, cls, ok):
 # in the metadata", int rfm_nodeid with rfm_classification "rendernode/RenderMan/pattern") and the OSL UI metadata
 # RfM implements (github.com/AcademySoftwareFoundation/OpenShadingLanguage/discussions/1836): widget "null" hides a
 # parameter, int connectable = 0 removes its port, int slider = 1 draws a slider. Read from the compiled interface
-# (oslquery), not through rugakit.lint.
+# (oslquery), not through rugakit.emit.lint.
 SHADERS = ("ruga_wrinkles", "ruga_microstructure", "ruga_wrinklemaps")
 
 
@@ -205,7 +205,7 @@ def test_rfm_nodeid_define(tmp_path, shader):
     proc = ruga("oslc", "-I", INCLUDE, "-DRUGA_RFM_NODEID=1234567", "-o", str(oso),
                 os.path.join(REPO, "shaders", f"{shader}.osl"))
     assert proc.returncode == 0, proc.stderr
-    code = ("import json, sys; sys.path.insert(0, sys.argv[1]); from rugakit.info import query; "
+    code = ("import json, sys; sys.path.insert(0, sys.argv[1]); from rugakit.contract.info import query; "
             "print(json.dumps(query(sys.argv[2])['shader_metadata']))")
     out = subprocess.run([sys.executable, "-c", code, TOOLS, str(oso)], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr

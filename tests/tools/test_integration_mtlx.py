@@ -23,7 +23,7 @@ MX_TYPES = {"float": "float", "int": "integer", "string": "string", "color": "co
 
 def mtlx(*args: str) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONPATH=TOOLS)
-    return subprocess.run([sys.executable, "-m", "rugakit.mtlx", *args], capture_output=True, text=True, env=env)
+    return subprocess.run([sys.executable, "-m", "rugakit.emit.mtlx", *args], capture_output=True, text=True, env=env)
 
 
 def _info(name):
@@ -43,7 +43,7 @@ def library(tmp_path_factory):
 
 def test_validates_and_generated_osl_compiles(library):
     out, keep, report = library
-    from rugakit.paths import available_shaders
+    from rugakit.site.paths import available_shaders
 
     assert f"valid: {out}/ruga/ruga_defs.mtlx" in report
     assert f"valid: {out}/ruga/genosl/ruga_genosl_impl.mtlx" in report
@@ -63,7 +63,7 @@ def test_nodedefs_follow_the_compiled_interfaces(library):
     out, _, _ = library
     root = ET.parse(out / "ruga" / "ruga_defs.mtlx").getroot()
     impls = ET.parse(out / "ruga" / "genosl" / "ruga_genosl_impl.mtlx").getroot()
-    from rugakit.paths import available_shaders
+    from rugakit.site.paths import available_shaders
 
     for s in available_shaders():
         nd = root.find(f"nodedef[@name='ND_{s}']")
@@ -172,8 +172,9 @@ def test_genosl_function_matches_the_shader(library, tmp_path, shader, outputs, 
     proc = ruga("oslc", "-I", INCLUDE, "-I", str(out / "ruga" / "genosl"), "-I", str(keep / "genosl_include"),
                 "-o", str(oso), str(src))
     assert proc.returncode == 0, proc.stderr
-    from rugakit.harness import Session, ShaderInterface
-    from rugakit.usdmesh import read_stage
+    from rugakit.render.harness import Session
+    from rugakit.contract.interface import ShaderInterface
+    from rugakit.io.usdmesh import read_stage
 
     stage = read_stage(os.path.join(REPO, "scenes", "plane_uniaxial_compress.usda"))
     session = Session(threads=2)
@@ -193,7 +194,7 @@ def test_genosl_function_matches_the_shader(library, tmp_path, shader, outputs, 
 
 def test_missing_genosl_is_reported(tmp_path):
     """Run under bpy's embedded MaterialX (no genosl): --check fails with the one-line explanation."""
-    code = ("import sys; sys.path.insert(0, sys.argv[1]); from rugakit.bpyenv import ensure_bpy_site; "
-            "ensure_bpy_site(); from rugakit import mtlx; sys.exit(mtlx.main(['--out', sys.argv[2], '--check']))")
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); from rugakit.site.bpyenv import ensure_bpy_site; "
+            "ensure_bpy_site(); from rugakit.emit import mtlx; sys.exit(mtlx.main(['--out', sys.argv[2], '--check']))")
     proc = subprocess.run([sys.executable, "-c", code, TOOLS, str(tmp_path)], capture_output=True, text=True)
     assert proc.returncode == 1 and "PyPI 'MaterialX' wheel" in proc.stderr, proc.stderr

@@ -16,9 +16,9 @@ from clihelp import REPO
 TOOLS = os.path.join(REPO, "tools")
 MATERIALS = os.path.join(REPO, "scenes", "materials")
 sys.path.insert(0, TOOLS)
-from rugakit.paths import build_dir  # noqa: E402
-from rugakit.presets import load_presets  # noqa: E402
-from rugakit.usdshade import discovery_env  # noqa: E402
+from rugakit.site.paths import build_dir  # noqa: E402
+from rugakit.contract.presets import load_presets  # noqa: E402
+from rugakit.emit.usdshade import discovery_env  # noqa: E402
 
 DEFS = os.path.join(build_dir(), "usd", "shaders")  # the build's definitions (the usd target)
 os.environ.update(discovery_env(DEFS))  # this process's Sdr discovers them, as ruga-env.sh has a pipeline's
@@ -26,7 +26,7 @@ os.environ.update(discovery_env(DEFS))  # this process's Sdr discovers them, as 
 
 def usdshade(*args: str) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONPATH=TOOLS)
-    return subprocess.run([sys.executable, "-m", "rugakit.usdshade", *args], capture_output=True, text=True, env=env)
+    return subprocess.run([sys.executable, "-m", "rugakit.emit.usdshade", *args], capture_output=True, text=True, env=env)
 
 
 def _files(d):
@@ -53,7 +53,7 @@ def test_committed_materials_are_current(tmp_path):
 def test_committed_materials_pass_the_checker():
     proc = usdshade("--check")
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    from rugakit.paths import available_shaders
+    from rugakit.site.paths import available_shaders
 
     for s in available_shaders():
         assert f"definition {s}:" in proc.stdout and "its source asset resolves to it" in proc.stdout
@@ -66,7 +66,7 @@ def test_committed_materials_pass_the_checker():
 
 
 def test_network_shape():
-    from rugakit.bpyenv import ensure_bpy_site
+    from rugakit.site.bpyenv import ensure_bpy_site
 
     ensure_bpy_site()
     from pxr import Usd, UsdShade
@@ -119,7 +119,7 @@ REST_NAMES = ["Pref", "__Pref", "pref", "rest_position"]  # the rest-pose lookup
 
 
 def _registered():
-    from rugakit.bpyenv import ensure_bpy_site
+    from rugakit.site.bpyenv import ensure_bpy_site
 
     ensure_bpy_site()
     from pxr import Sdr
@@ -137,7 +137,7 @@ def _interface(name):
 
 def test_definitions_follow_sdr_conventions():
     reg = _registered()
-    from rugakit.paths import available_shaders
+    from rugakit.site.paths import available_shaders
 
     for name in available_shaders():
         node = reg.GetShaderNodeByIdentifier(name)
@@ -187,8 +187,8 @@ def test_primvars_read_from_the_bytecode(tmp_path):
     src, oso = tmp_path / "primvar_probe.osl", tmp_path / "primvar_probe.oso"
     src.write_text(PRIMVAR_PROBE)
     assert ruga("oslc", "-I", INCLUDE, "-o", str(oso), str(src)).returncode == 0
-    code = ("import json, sys; sys.path.insert(0, sys.argv[1]); from rugakit.info import query; "
-            "from rugakit.usdshade import primvars_read; print(json.dumps(primvars_read(query(sys.argv[2]))))")
+    code = ("import json, sys; sys.path.insert(0, sys.argv[1]); from rugakit.contract.info import query; "
+            "from rugakit.emit.usdshade import primvars_read; print(json.dumps(primvars_read(query(sys.argv[2]))))")
     proc = subprocess.run([sys.executable, "-c", code, TOOLS, str(oso)], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     import json
@@ -216,7 +216,7 @@ def _stock(prefix, source_env: bool) -> dict:
     """usdchecker's ComplianceChecker and Sdr in bash with bpy's USD and, if asked, nothing but ruga-env.sh."""
     import json
 
-    from rugakit.bpyenv import bpy_site_packages
+    from rugakit.site.bpyenv import bpy_site_packages
 
     mats = sorted(str(p) for p in (prefix / "usd" / "materials").glob("*.usda") if "_prman" not in p.name)
     env = {k: v for k, v in os.environ.items() if not k.startswith(("PXR_SDR", "PXR_NDR"))}

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""``ruga iqa`` and the metric battery (rugakit.texstats) against references: scikit-image's SSIM, power spectra
+"""``ruga iqa`` and the metric battery (rugakit.evaluate.texstats) against references: scikit-image's SSIM, power spectra
 of synthetic noises with known spectra, identical inputs (perfect scores) and pixel-shuffled inputs (worse)."""
 
 from __future__ import annotations
@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from clihelp import REPO, ruga
-from rugakit import texstats as ts
+from rugakit.evaluate import texstats as ts
+from rugakit.evaluate import metrics
 
 DATA = os.path.join(REPO, "data")
 SKIN = os.path.join(DATA, "skin_forehead_disp_512.png")
@@ -64,32 +65,32 @@ def test_ssim_is_scikit_image_and_its_terms_reproduce_it(skin):
 
     other = ts.Prep().apply(ts.load_grey(GRASS))
     a, b = skin[:128, :128], other[:128, :128]
-    ref = structural_similarity(a, b, data_range=ts.DATA_RANGE, gaussian_weights=True, sigma=1.5,
+    ref = structural_similarity(a, b, data_range=metrics.DATA_RANGE, gaussian_weights=True, sigma=1.5,
                                 use_sample_covariance=False)
     assert ts.METRICS["ssim"].compare(a, b) == pytest.approx(ref, rel=1e-12)
     # MS-SSIM's own maps (needed for cs alone) reproduce scikit-image's mean SSIM exactly
-    assert ts.ssim_terms(a, b)[0] == pytest.approx(ref, rel=1e-9, abs=1e-12)
+    assert metrics.ssim_terms(a, b)[0] == pytest.approx(ref, rel=1e-9, abs=1e-12)
     noisy = a + 0.5 * np.random.default_rng(0).normal(size=a.shape)
-    assert ts.ssim_terms(a, noisy)[0] == pytest.approx(
-        structural_similarity(a, noisy, data_range=ts.DATA_RANGE, gaussian_weights=True, sigma=1.5,
+    assert metrics.ssim_terms(a, noisy)[0] == pytest.approx(
+        structural_similarity(a, noisy, data_range=metrics.DATA_RANGE, gaussian_weights=True, sigma=1.5,
                               use_sample_covariance=False), rel=1e-9)
 
 
 def test_ms_ssim_reduces_to_ssim_at_one_scale_and_falls_with_noise(skin):
     a = skin[:24, :24]  # too small for a second 11 px window: one scale, MS-SSIM = SSIM
     b = a + 0.3 * np.random.default_rng(1).normal(size=a.shape)
-    assert ts.ms_ssim(a, b) == pytest.approx(ts.ssim(a, b), rel=1e-9)
+    assert metrics.ms_ssim(a, b) == pytest.approx(metrics.ssim(a, b), rel=1e-9)
     x = skin[:128, :128]
     rng = np.random.default_rng(2)
-    scores = [ts.ms_ssim(x, x + s * rng.normal(size=x.shape)) for s in (0.0, 0.2, 0.5, 1.0)]
+    scores = [metrics.ms_ssim(x, x + s * rng.normal(size=x.shape)) for s in (0.0, 0.2, 0.5, 1.0)]
     assert scores[0] == pytest.approx(1.0)
     assert all(s1 > s2 for s1, s2 in zip(scores, scores[1:])), scores
 
 
 def test_power_spectrum_distance_on_known_spectra():
     prep = ts.Prep(highpass=0, scale=1)  # the noises' spectra as synthesised
-    ref = ts.psd_features(prep.apply(power_law_noise(3.0, 0)))
-    centres, _ = ts.radial_psd(np.zeros((8, 8)) + 1.0)
+    ref = metrics.psd_features(prep.apply(power_law_noise(3.0, 0)))
+    centres, _ = metrics.radial_psd(np.zeros((8, 8)) + 1.0)
 
     def analytic(beta: float) -> float:  # RMS log difference of the normalised power laws over the bins
         la, lb = -3.0 * np.log10(centres), -beta * np.log10(centres)
@@ -97,7 +98,7 @@ def test_power_spectrum_distance_on_known_spectra():
         lb -= np.log10(np.sum(10 ** lb))
         return float(np.sqrt(np.mean((la - lb) ** 2)))
 
-    d = {beta: ts.psd_compare(ref, ts.psd_features(prep.apply(power_law_noise(beta, 1))))
+    d = {beta: metrics.psd_compare(ref, metrics.psd_features(prep.apply(power_law_noise(beta, 1))))
          for beta in (3.0, 2.5, 3.5, 2.0, 4.0, 1.0)}
     assert d[3.0] < 0.12, d  # the same spectrum, another realisation: periodogram noise only
     for beta in (2.5, 3.5, 2.0, 4.0, 1.0):

@@ -17,8 +17,8 @@ from rugakit import cli
 TOOLS = os.path.join(REPO, "tools")
 # until tools/rugakit/cli.py lists the command, run the module the way cli.main would
 WRAPPER = ("import sys, argparse\n"
-           "from rugakit import microsheet as m\n"
-           "from rugakit.errors import RugaError\n"
+           "from rugakit.show import microsheet as m\n"
+           "from rugakit.site.errors import RugaError\n"
            "p = argparse.ArgumentParser(prog='ruga microsheet'); m.build_parser(p)\n"
            "try:\n    sys.exit(m.run(p.parse_args(sys.argv[1:])))\n"
            "except RugaError as e:\n    print(f'ruga microsheet: error: {e}', file=sys.stderr); sys.exit(e.exit_code)\n")

@@ -10,8 +10,8 @@ import os
 import pytest
 
 from clihelp import ruga
-from rugakit.presets import PRESETS_FILE, load_presets, preset_params
-from rugakit.errors import RugaError
+from rugakit.contract.presets import PRESETS_FILE, load_presets, preset_params
+from rugakit.site.errors import RugaError
 
 PRESETS = load_presets()
 SHADERS = sorted({k for p in PRESETS.values() for k in p if k.startswith("ruga_")})
@@ -74,7 +74,7 @@ def test_preset_applies_and_param_overrides(tmp_path):
         proc = ruga("bake", "plane_uniaxial_compress", "--shader", "ruga_wrinkles", "--res", "32", "--preset", preset,
                     *extra, "-o", f"height={out}")
         assert proc.returncode == 0, proc.stderr
-        from rugakit.harness import read_exr
+        from rugakit.io.exr import read_exr
 
         outs[name] = read_exr(str(out))
     assert not (outs["skin"] == outs["leather"]).all(), "the preset changed nothing"

@@ -16,8 +16,8 @@ import numpy as np
 from clihelp import REPO
 
 sys.path.insert(0, os.path.join(REPO, "tools"))
-from rugakit.exrio import read_exr  # noqa: E402
-from rugakit.presets import load_presets  # noqa: E402
+from rugakit.io.exr import read_exr  # noqa: E402
+from rugakit.contract.presets import load_presets  # noqa: E402
 
 
 def quickstart() -> list[list[str]]:

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""rugakit.reference against analytic solutions: strains of known affine maps, invariances, degeneracies."""
+"""rugakit.reference.strain against analytic solutions: strains of known affine maps, invariances, degeneracies."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from rugakit.reference import (
+from rugakit.reference.strain import (
     MEASURES,
     MODELS,
     eig_sym2,
@@ -21,7 +21,7 @@ from rugakit.reference import (
     strain,
     triangle_strains,
 )
-from rugakit.usdmesh import MeshData
+from rugakit.io.usdmesh import MeshData
 
 RNG_SEED = 20261213
 

@@ -15,8 +15,8 @@ import numpy as np
 from clihelp import REPO, ruga
 
 sys.path.insert(0, os.path.join(REPO, "tools"))
-from rugakit.exrio import read_exr, write_exr  # noqa: E402
-from rugakit.regress import expand  # noqa: E402
+from rugakit.io.exr import read_exr, write_exr  # noqa: E402
+from rugakit.evaluate.regress import expand  # noqa: E402
 
 
 def _copy(tmp_path, name, perturb=None):

@@ -12,9 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rugakit import scenes as S
-from rugakit.reference import MEASURES, MODELS, triangle_strains
-from rugakit.usdmesh import MeshData, read_stage
+from rugakit.author import scenes as S
+from rugakit.reference import motions as M
+from rugakit.reference.strain import MEASURES, MODELS, triangle_strains
+from rugakit.io.usdmesh import MeshData, read_stage
 
 PLANES = [n for n in S.SCENES if n.startswith("plane_")]
 CONFORMAL_PLANES = [n for n in PLANES if n != "plane_nonconformal"]
@@ -41,10 +42,10 @@ def float32_bound(mesh: MeshData) -> float:
 
 
 def test_committed_scenes_up_to_date(repo: Path) -> None:
-    """`python -m rugakit.scenes --check` passes on the committed scenes (and so generation is deterministic)."""
+    """`python -m rugakit.author.scenes --check` passes on the committed scenes (and so generation is deterministic)."""
     env = dict(os.environ, PYTHONPATH=str(repo / "tools"))
     proc = subprocess.run(
-        [sys.executable, "-m", "rugakit.scenes", "--check"], cwd=repo, env=env, capture_output=True, text=True
+        [sys.executable, "-m", "rugakit.author.scenes", "--check"], cwd=repo, env=env, capture_output=True, text=True
     )
     assert proc.returncode == 0, proc.stderr
 
@@ -86,16 +87,16 @@ def test_scene_structure(repo: Path, name: str) -> None:
     if name.startswith("plane_"):
         assert samples == [] and (stage.GetStartTimeCode(), stage.GetEndTimeCode()) == (1, 1)
         s1, s2 = data["ruga:principalStretches"]
-        ref = S.plane_analytic(name)
+        ref = M.plane_analytic(name)
         assert (s1, s2) == pytest.approx((ref["sigma1"], ref["sigma2"]))
     elif name == "sphere_squash":
         assert samples == [1, 2]
     elif name == "bend_rings":
         assert samples == [] and (stage.GetStartTimeCode(), stage.GetEndTimeCode()) == (1, 1)
     elif name == "compress_sweep":  # frame k shortened by COMPRESS_SWEEP[k - 1] along x, from the file's points
-        assert samples == list(range(1, len(S.COMPRESS_SWEEP) + 1))
+        assert samples == list(range(1, len(M.COMPRESS_SWEEP) + 1))
         rest = np.array(pref.Get(), dtype=np.float64)
-        for k, e in enumerate(S.COMPRESS_SWEEP):
+        for k, e in enumerate(M.COMPRESS_SWEEP):
             pts = np.array(mesh.GetPointsAttr().Get(k + 1), dtype=np.float64)
             assert np.allclose(pts[:, 0], (1 - e) * rest[:, 0], atol=1e-7) and np.allclose(pts[:, 1:], rest[:, 1:])
     else:
@@ -172,7 +173,7 @@ def test_plane_exact_strain(name: str) -> None:
     """Per-triangle strain of the generator's float64 mesh equals the closed form to 1e-9 (intrinsic; paper too
     where the UV map is conformal)."""
     mesh = S.SCENES[name]().meshes[0].meshdata()
-    ref = S.plane_analytic(name)
+    ref = M.plane_analytic(name)
     models = MODELS if name in CONFORMAL_PLANES else ("intrinsic",)
     for model in models:
         for measure in MEASURES:
@@ -188,7 +189,7 @@ def test_plane_file_strain(repo: Path, name: str) -> None:
     res, _ = triangle_strains(mesh)
     bound = float32_bound(mesh)
     assert bound < 1e-4
-    assert plane_errors(res, S.plane_analytic(name)) < bound
+    assert plane_errors(res, M.plane_analytic(name)) < bound
 
 
 def test_bend_rings_strain(repo: Path) -> None:
@@ -199,12 +200,12 @@ def test_bend_rings_strain(repo: Path) -> None:
     res, _ = triangle_strains(mesh)
     vi, _ = mesh.triangles()
     c = mesh.rest[vi].mean(axis=1)
-    rho = np.hypot(c[:, 0], c[:, 1] + S.BEND_CENTRE)
-    radial = np.stack([c[:, 0], c[:, 1] + S.BEND_CENTRE, 0 * rho], 1) / rho[:, None]
+    rho = np.hypot(c[:, 0], c[:, 1] + M.BEND_CENTRE)
+    radial = np.stack([c[:, 0], c[:, 1] + M.BEND_CENTRE, 0 * rho], 1) / rho[:, None]
     s1, s2 = principal(res)
-    along = (S.BEND_CENTRE + (1 - S.BEND_SHORTENING) * (rho - S.BEND_CENTRE)) / rho
-    h = S.BEND_SIDE / S.BEND_N
-    assert np.abs(s2 - (1 - S.BEND_SHORTENING)).max() < 0.01
+    along = (M.BEND_CENTRE + (1 - M.BEND_SHORTENING) * (rho - M.BEND_CENTRE)) / rho
+    h = M.BEND_SIDE / S.BEND_N
+    assert np.abs(s2 - (1 - M.BEND_SHORTENING)).max() < 0.01
     assert np.abs(s1 - along).max() < 2 * h / rho.min()
     assert np.degrees(np.arccos(np.abs((res["compression_dir"] * radial).sum(1)).clip(0, 1))).max() < 1.0
 
@@ -217,7 +218,7 @@ def test_rigid_plane_any_frame(repo: Path, frame: float | None) -> None:
     res, _ = triangle_strains(mesh, "paper")
     assert np.abs(res["stretch"]).max() < float32_bound(mesh)
     assert np.abs(res["compression"]).max() < float32_bound(mesh)
-    F, t = S.PLANE_MAPS["plane_rigid"]
+    F, t = M.PLANE_MAPS["plane_rigid"]
     np.testing.assert_allclose(mesh.points, mesh.rest @ F.T + t, atol=1e-7)
     if frame is not None and frame != 1:
         assert any("outside the stage's time range" in n for n in sd.notes)
@@ -252,8 +253,8 @@ def field_error(mesh: MeshData, analytic, frame: float) -> float:
         # First order in both directions: a fan triangle measures the axial stretch on one column, a third
         # of a column from its centroid, and pairs a ring edge with an axial chord half an element further
         # along the bend, so the cross-sections' rotation Δz/(2 Rb) shows up as shear.
-        ("elbow_cage", "elbow_fine", S.elbow_strain, 0.02, 0.01, 0.6),
-        ("twist", "twist_fine", S.twist_strain, 5e-4, 1.5e-4, 0.35),  # second order
+        ("elbow_cage", "elbow_fine", M.elbow_strain, 0.02, 0.01, 0.6),
+        ("twist", "twist_fine", M.twist_strain, 5e-4, 1.5e-4, 0.35),  # second order
     ],
 )
 def test_refinement_converges(repo: Path, coarse: str, fine: str, analytic, bound_coarse: float,
@@ -286,11 +287,11 @@ def test_elbow_geometry_matches_its_analytic_claim() -> None:
     r = mesh.rest.reshape(-1, nu, 3)
     for col in (0, nu // 4, nu // 2):
         theta = 2 * np.pi * col / nu
-        ratio = np.linalg.norm(np.diff(p[:, col], axis=0), axis=1).sum() / S.CYL_LENGTH
-        assert ratio == pytest.approx(S.elbow_strain(theta, 0.0, frame)[0], abs=1e-4)
+        ratio = np.linalg.norm(np.diff(p[:, col], axis=0), axis=1).sum() / M.CYL_LENGTH
+        assert ratio == pytest.approx(M.elbow_strain(theta, 0.0, frame)[0], abs=1e-4)
     perim = lambda q: np.linalg.norm(q - np.roll(q, 1, axis=1), axis=-1).sum(axis=1)  # noqa: E731
     np.testing.assert_allclose(perim(p), perim(r), rtol=1e-12)
-    assert S.elbow_strain(0.0, 0.0, frame)[0] == pytest.approx(1 - 0.04 * (2 * np.pi / 3) / 0.4)
+    assert M.elbow_strain(0.0, 0.0, frame)[0] == pytest.approx(1 - 0.04 * (2 * np.pi / 3) / 0.4)
     mid = p[p.shape[0] // 2]
     np.testing.assert_allclose(mid, r[r.shape[0] // 2], atol=1e-15)
 
@@ -300,11 +301,11 @@ def test_twist_geometry_matches_its_analytic_claim() -> None:
     mesh = S.twist_fine().meshes[0]
     nu, frame = 96, 25
     p = mesh.points_at(frame).reshape(-1, nu, 3)
-    gam = S.CYL_RADIUS * (np.pi / 2) / S.CYL_LENGTH
-    ratio = np.linalg.norm(np.diff(p[:, 7], axis=0), axis=1).sum() / S.CYL_LENGTH
+    gam = M.CYL_RADIUS * (np.pi / 2) / M.CYL_LENGTH
+    ratio = np.linalg.norm(np.diff(p[:, 7], axis=0), axis=1).sum() / M.CYL_LENGTH
     assert ratio == pytest.approx(np.sqrt(1 + gam * gam), abs=1e-6)
-    np.testing.assert_allclose(np.linalg.norm(p[..., :2], axis=-1), S.CYL_RADIUS, rtol=1e-12)
-    s1, s2 = S.twist_strain(0.3, 0.1, frame)
+    np.testing.assert_allclose(np.linalg.norm(p[..., :2], axis=-1), M.CYL_RADIUS, rtol=1e-12)
+    s1, s2 = M.twist_strain(0.3, 0.1, frame)
     assert float(s1 * s2) == pytest.approx(1.0, abs=1e-14)
     assert float(s1) == pytest.approx(gam / 2 + np.sqrt(1 + gam * gam / 4))
 
@@ -319,9 +320,9 @@ def test_sphere_squash(repo: Path) -> None:
     vi, _ = mesh.triangles()
     r = mesh.rest[vi]
     s1, s2 = principal(res)
-    a, b = S.sphere_strain(np.cross(r[:, 1] - r[:, 0], r[:, 2] - r[:, 0]), 2)
+    a, b = M.sphere_strain(np.cross(r[:, 1] - r[:, 0], r[:, 2] - r[:, 0]), 2)
     assert np.abs(s1 - a).max() < 1e-9 and np.abs(s2 - b).max() < 1e-9
-    a, b = S.sphere_strain(r.mean(axis=1), 2)
+    a, b = M.sphere_strain(r.mean(axis=1), 2)
     assert np.abs(s2 - b).max() < 0.015
     assert np.abs(s2 - b).max() > 1e-4  # the faceting error is real, not zero
     rest_res, _ = triangle_strains(read_stage(scene_path(repo, "sphere_squash"), 1).meshes[0])

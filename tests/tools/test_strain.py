@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""rugakit.strain (``ruga strain``): per-vertex Green-Lagrange strain against closed forms, and the layer it writes.
+"""rugakit.author.strain (``ruga strain``): per-vertex Green-Lagrange strain against closed forms, and the layer it writes.
 
 The references are independent of the code's triangle construction: for an affine map x -> A x + t the
 Green-Lagrange tensor of a surface in a plane with orthonormal tangents Q = [q1 q2] is Q (Q^T A^T A Q - I) Q^T / 2
@@ -15,11 +15,13 @@ import subprocess
 import numpy as np
 import pytest
 
-from rugakit import scenes as S
-from rugakit.errors import RugaError
-from rugakit.strain import (compression_directions, green_tensor, mesh_strain, triangle_green, vertex_curvature,
+from rugakit.author import scenes as S
+from rugakit.author.scene import scene_text
+from rugakit.reference import motions as M
+from rugakit.site.errors import RugaError
+from rugakit.author.strain import (compression_directions, green_tensor, mesh_strain, triangle_green, vertex_curvature,
                             vertex_green)
-from rugakit.usdmesh import STRAIN_CURVATURE, STRAIN_PRIMVARS, read_stage
+from rugakit.io.usdmesh import STRAIN_CURVATURE, STRAIN_PRIMVARS, read_stage
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 RUGA = os.path.join(REPO, "tools", "ruga")
@@ -52,7 +54,7 @@ def _membrane(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("A", [
     np.diag([0.7, 1.0, 1.0]),                                   # uniaxial compression (in the plane's x part)
     np.array([[1.2, 0.3, 0.0], [-0.1, 0.8, 0.2], [0.1, 0.0, 1.1]]),  # a general affine map, out of plane too
-    S.PLANE_MAPS["plane_rigid"][0],                             # a rotation: no strain
+    M.PLANE_MAPS["plane_rigid"][0],                             # a rotation: no strain
 ])
 def test_uniform_map_gives_the_membrane_strain_at_every_vertex(A):
     pts, tris, Q = _tilted_mesh()
@@ -116,7 +118,7 @@ def test_command_writes_a_layer_the_contract_reads(tmp_path):
     the primvars at each frame equal to the strain of that frame's points."""
     for name, frames in (("plane_uniaxial_compress", [None]), ("elbow", [1.0, 25.0])):
         scene = tmp_path / f"{name}.usda"
-        scene.write_text(S.scene_text(getattr(S, name)()))
+        scene.write_text(scene_text(getattr(S, name)()))
         layer = tmp_path / f"{name}_strain.usda"
         proc = _ruga("strain", str(scene), "-o", str(layer))
         assert proc.returncode == 0, proc.stderr
@@ -139,9 +141,9 @@ def test_curvature_of_a_turning_field_is_the_rings():
     tri, _ = md.triangles()
     diag, off = vertex_green(md.rest, md.points, tri)
     d = compression_directions(md.rest, tri, diag, off)
-    rel = md.rest[:, :2] - np.array([0.0, -S.BEND_CENTRE])
+    rel = md.rest[:, :2] - np.array([0.0, -M.BEND_CENTRE])
     r = np.linalg.norm(rel, axis=1)
-    side = S.BEND_SIDE / 2 - 1e-9
+    side = M.BEND_SIDE / 2 - 1e-9
     inner = np.all(np.abs(md.rest[:, :2]) < side, axis=1)  # the boundary's one-sided averages are first order
     ang = np.degrees(np.arccos(np.clip(np.abs((d[:, :2] * rel).sum(1)) / r, 0, 1)))
     assert ang[inner].max() < 0.1 and ang.max() < 2.0, f"not radial: {ang[inner].max():.3f} deg inside"
@@ -149,7 +151,7 @@ def test_curvature_of_a_turning_field_is_the_rings():
     ref = np.zeros_like(b)
     ref[:, :2] = rel / (r * r)[:, None]
     err = np.linalg.norm(b - ref, axis=1) * r
-    deep = np.all(np.abs(md.rest[:, :2]) < side - 2 * S.BEND_SIDE / S.BEND_N, axis=1)  # two rings of faces in
+    deep = np.all(np.abs(md.rest[:, :2]) < side - 2 * M.BEND_SIDE / S.BEND_N, axis=1)  # two rings of faces in
     assert err[deep].max() < 0.01, f"kappa d off the rings' 1/r by {err[deep].max():.3f} of it"
     assert err.max() < 0.6, f"kappa d at the border off by {err.max():.2f} of 1/r"
     u = mesh_strain(S.plane_uniaxial_compress().meshes[0].meshdata())
@@ -158,7 +160,7 @@ def test_curvature_of_a_turning_field_is_the_rings():
 
 def test_command_errors_leave_no_file(tmp_path):
     scene = tmp_path / "p.usda"
-    scene.write_text(S.scene_text(S.plane_rest()))
+    scene.write_text(scene_text(S.plane_rest()))
     for args, needle in (([str(tmp_path / "missing.usda"), "-o", str(tmp_path / "o.usda")], "no such file"),
                          ([str(scene), "-o", str(scene)], "another file")):
         proc = _ruga("strain", *args)
@@ -168,7 +170,7 @@ def test_command_errors_leave_no_file(tmp_path):
 
 def test_contract_rejects_half_a_tensor(tmp_path):
     scene = tmp_path / "p.usda"
-    scene.write_text(S.scene_text(S.plane_rest()))
+    scene.write_text(scene_text(S.plane_rest()))
     n = len(S.plane_rest().meshes[0].rest)
     prim = read_stage(str(scene)).meshes[0].path
     layer = tmp_path / "half.usda"

@@ -21,8 +21,8 @@ import pytest
 from clihelp import DATA, INCLUDE, REPO, ruga
 
 sys.path.insert(0, os.path.join(REPO, "tools"))
-from rugakit.paths import shader_build_dir  # noqa: E402
-from rugakit.toolchain import find_tool, upstream_shader_dir, version  # noqa: E402
+from rugakit.site.paths import shader_build_dir  # noqa: E402
+from rugakit.site.toolchain import find_tool, upstream_shader_dir, version  # noqa: E402
 
 OSLC, OSLINFO = find_tool("oslc"), find_tool("oslinfo")
 pytestmark = pytest.mark.skipif(not (OSLC and OSLINFO), reason="no upstream oslc/oslinfo (-DRUGA_OSL_UPSTREAM=ON)")

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""rugakit.usdmesh on hand-written USD text: the contract's arrays, transforms, rest poses and errors."""
+"""rugakit.io.usdmesh on hand-written USD text: the contract's arrays, transforms, rest poses and errors."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rugakit.errors import RugaError
-from rugakit.usdmesh import read_stage
+from rugakit.site.errors import RugaError
+from rugakit.io.usdmesh import read_stage
 
 # A quad and a triangle: points 0..3 the unit square, 4..6 a triangle beside it.
 POINTS = "[(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (2, 0, 0), (3, 0, 0), (2, 1, 0)]"
@@ -91,7 +91,7 @@ def test_basic_arrays_and_fan(tmp_path: Path) -> None:
 
 def test_fan_of_pentagon() -> None:
     """A 5-gon fans into (0,1,2), (0,2,3), (0,3,4) of its corners."""
-    from rugakit.usdmesh import MeshData
+    from rugakit.io.usdmesh import MeshData
 
     m = MeshData("/P", np.zeros((9, 3)), np.zeros((9, 3)), "primvars:Pref", np.array([3, 5]),
                  np.array([8, 7, 6, 0, 1, 2, 3, 4]), np.zeros((8, 2)), np.arange(8)[::-1].copy(), "none")

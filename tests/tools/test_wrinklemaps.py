@@ -15,8 +15,8 @@ import pytest
 from clihelp import REPO, SCENES, ruga
 
 sys.path.insert(0, os.path.join(REPO, "tools"))
-from rugakit.exrio import read_exr, write_exr  # noqa: E402
-from rugakit.wrinklemap import dominant_angle  # noqa: E402
+from rugakit.io.exr import read_exr, write_exr  # noqa: E402
+from rugakit.author.wrinklemap import dominant_angle  # noqa: E402
 
 PLANE = os.path.join(SCENES, "plane_uniaxial_compress.usda")
 
@@ -78,7 +78,7 @@ def test_wrinklemap_records_its_direction(tmp_path):
     out = tmp_path / "m.tx"
     proc = ruga("wrinklemap", PLANE, "--frame", "1", "--res", "64", "-o", str(out))
     assert proc.returncode == 0, proc.stderr
-    from rugakit.bpyenv import ensure_bpy_site
+    from rugakit.site.bpyenv import ensure_bpy_site
 
     ensure_bpy_site()
     import OpenImageIO as oiio

@@ -2,7 +2,7 @@
 # Copyright Contributors to the Ruga Project.
 """The ``ruga`` command: one entry point, one module per subcommand.
 
-Every :class:`~rugakit.errors.RugaError` is printed as one line ``ruga <command>: error: <message>`` and
+Every :class:`~rugakit.site.errors.RugaError` is printed as one line ``ruga <command>: error: <message>`` and
 turned into a non-zero exit status; Ctrl-C exits with 130. Modules are imported only when their subcommand
 runs, so ``ruga info`` never pays for importing the renderer.
 """
@@ -12,55 +12,42 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from typing import Any, Callable
+from typing import Any
 
 from . import __version__
-from .errors import RugaError
+from .contract.command import HelpFormatter
+from .site.errors import RugaError
 
 #: the modules requirements/eval.txt adds (the tests and the evaluation tools), absent from a runtime-only build
 EVAL_MODULES = {"skimage", "scipy", "pyrtools", "cma", "matplotlib", "pytest"}
 
 # subcommand -> (module, one-line summary)
 COMMANDS: dict[str, tuple[str, str]] = {
-    "oslc": ("oslc", "compile an OSL shader (oslc-compatible; uses a real oslc's options)"),
-    "info": ("info", "print a compiled shader's parameters, outputs and metadata"),
-    "presets": ("presets", "list the material presets (mode, summary); one in full with its values"),
-    "bake": ("bake", "evaluate a shader over the UV space of a USD scene into float EXRs"),
-    "render": ("render", "render a USD scene's camera: a shader output as data, or a beauty image"),
-    "b2r": ("b2r", "bake a height map's slope moments into a mip-mapped texture (bump-to-roughness)"),
-    "scenes": ("scenes", "regenerate the reference scenes in scenes/ (or --check them)"),
-    "contact": ("contact", "contact sheet of the tension map over an animation"),
-    "sweep": ("sweep", "labelled contact sheet over a grid of two shader parameters (rho x omega by default)"),
-    "regress": ("regress", "run folders of render specs against reference images (idiff thresholds, JUnit XML, HTML)"),
-    "bench": ("bench", "cost per shading sample against the alternatives, bump vs displacement, harness cost"),
-    "lint": ("lint", "check compiled shaders against the RenderMan OSL pattern rules"),
-    "mtlx": ("mtlx", "write MaterialX nodedefs with genosl implementations (--check: validate, generate, compile)"),
-    "usdshade": ("usdshade", "write the UsdShade materials in scenes/materials (--check: usdchecker rules)"),
-    "addon": ("addon_build", "build the Blender add-on zip build/ruga_blender.zip"),
-    "microsheet": ("microsheet", "contact sheets of ruga_microstructure per preset over cell density, distortion and sigma_t"),
-    "iqa": ("iqa", "compare height maps with image-quality and texture-statistics metrics (table, JSON, heatmap)"),
-    "control": ("control", "run the control group that decides which texture metrics to trust"),
-    "analyze": ("analyze", "measure an exemplar's microstructure and suggest ruga_microstructure parameters"),
-    "fit": ("fit", "fit ruga_microstructure's parameters to an exemplar (CMA-ES on the trusted metrics)"),
-    "wrinklemap": ("wrinklemap", "bake the folds at a peak frame into a wrinkle map for ruga_wrinklemaps (bump slopes, with its direction)"),
-    "strain": ("strain", "author per-vertex strain primvars on a USD scene (continuous strain across triangles)"),
-    "facemask": ("facemask", "paint a face's skin regions (eyes, cheek, forehead) from its rest geometry: USD primvars, UDIM textures"),
-    "demo": ("demo", "render the demo images (Fig. 1, the bend, tension map, sweep) into build/demo/"),
+    "oslc": ("render.oslc", "compile an OSL shader (oslc-compatible; uses a real oslc's options)"),
+    "info": ("contract.info", "print a compiled shader's parameters, outputs and metadata"),
+    "presets": ("contract.presets", "list the material presets (mode, summary); one in full with its values"),
+    "bake": ("render.bake", "evaluate a shader over the UV space of a USD scene into float EXRs"),
+    "render": ("render.render", "render a USD scene's camera: a shader output as data, or a beauty image"),
+    "b2r": ("author.b2r", "bake a height map's slope moments into a mip-mapped texture (bump-to-roughness)"),
+    "scenes": ("author.scenes", "regenerate the reference scenes in scenes/ (or --check them)"),
+    "contact": ("show.contact", "contact sheet of the tension map over an animation"),
+    "sweep": ("show.sweep", "labelled contact sheet over a grid of two shader parameters (rho x omega by default)"),
+    "regress": ("evaluate.regress", "run folders of render specs against reference images (idiff thresholds, JUnit XML, HTML)"),
+    "bench": ("show.bench", "cost per shading sample against the alternatives, bump vs displacement, harness cost"),
+    "lint": ("emit.lint", "check compiled shaders against the RenderMan OSL pattern rules"),
+    "mtlx": ("emit.mtlx", "write MaterialX nodedefs with genosl implementations (--check: validate, generate, compile)"),
+    "usdshade": ("emit.usdshade", "write the UsdShade materials in scenes/materials (--check: usdchecker rules)"),
+    "addon": ("emit.addon", "build the Blender add-on zip build/ruga_blender.zip"),
+    "microsheet": ("show.microsheet", "contact sheets of ruga_microstructure per preset over cell density, distortion and sigma_t"),
+    "iqa": ("evaluate.iqa", "compare height maps with image-quality and texture-statistics metrics (table, JSON, heatmap)"),
+    "control": ("evaluate.control", "run the control group that decides which texture metrics to trust"),
+    "analyze": ("evaluate.analyze", "measure an exemplar's microstructure and suggest ruga_microstructure parameters"),
+    "fit": ("evaluate.fit", "fit ruga_microstructure's parameters to an exemplar (CMA-ES on the trusted metrics)"),
+    "wrinklemap": ("author.wrinklemap", "bake the folds at a peak frame into a wrinkle map for ruga_wrinklemaps (bump slopes, with its direction)"),
+    "strain": ("author.strain", "author per-vertex strain primvars on a USD scene (continuous strain across triangles)"),
+    "facemask": ("author.facemask", "paint a face's skin regions (eyes, cheek, forehead) from its rest geometry: USD primvars, UDIM textures"),
+    "demo": ("show.demo", "render the demo images (Fig. 1, the bend, tension map, sweep) into build/demo/"),
 }
-
-
-class HelpFormatter(argparse.HelpFormatter):
-    """Every option's default in ``--help`` (``(default: X)``), unless its help already names it or it has none
-    worth showing (None, False, an empty list)."""
-
-    def _get_help_string(self, action: argparse.Action) -> str:
-        text = action.help or ""
-        default = action.default
-        if ("default" in text.lower() or default is None or default is False or default == argparse.SUPPRESS
-                or default == [] or not action.option_strings):
-            return text
-        shown = " ".join(map(str, default)) if isinstance(default, (list, tuple)) else default
-        return f"{text} (default: {shown})"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -109,16 +96,3 @@ def main(argv: list[str] | None = None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
-
-
-def module_main(command: str, build_parser_fn: "Callable[[argparse.ArgumentParser], Any]",
-                run_fn: "Callable[[argparse.Namespace], Any]", argv: list[str] | None = None) -> int:
-    """``python -m rugakit.<module>`` for a subcommand module: its parser and ``run``, a RugaError as one line
-    ``ruga <command>: error: ...`` and its exit status (what ``tools/ruga <command>`` does too)."""
-    p = argparse.ArgumentParser(prog=f"ruga {command}", formatter_class=HelpFormatter)
-    build_parser_fn(p)
-    try:
-        return int(run_fn(p.parse_args(argv)) or 0)
-    except RugaError as exc:
-        print(f"ruga {command}: error: {exc}", file=sys.stderr)
-        return exc.exit_code

@@ -171,7 +171,7 @@ float ruga_gauss_arc(float c, float k, output float dk)
 // is a fit of the root itself: k(c) = sqrt(1 - c^2) P(c), P the least-squares quintic through the 12-point root
 // at 500 points of c in [0.001, 0.999] (P(0) ~ sqrt(pi/2), where E|Z| k = 1; P(1) = 1 to first order);
 // it is within 7.0e-4 of the root, and one Newton step brings that to 2.4e-7 (float rounding) at every c
-// (tools/rugakit/folds_ref.py: fold_rms_start_fit, fold_rms_newton_error). For the cost budget this replaced six steps
+// (tools/rugakit/reference/folds.py: fold_rms_start_fit, fold_rms_newton_error). For the cost budget this replaced six steps
 // from the first-order start c + k^2 / (2 c) = 1: a sixth of the cost, the same floats to ~2 ulp.
 #define RUGA_FOLD_K_P5 -0.2314246624213015
 #define RUGA_FOLD_K_P4 0.4573876296108601
@@ -202,7 +202,7 @@ float ruga_fold_rms(float eps, float eps_cr, float lambda)
 // over [0, pi] (p_r'^2 is even and 2 pi periodic; the rule is exact for its mean, E[p_r'^2] = sum n^2 r^(2n-2) / 2),
 // solved by Newton in u = kappa^2: sqrt(c^2 + u p^2) is concave in u, so from the first-order root
 // u0 = 2 c (1 - c) / E[p_r'^2] the steps climb to the root from below; two steps are within 1.1% of SciPy's quad
-// for r <= 0.5 and shortenings up to 40% (the quadrature's error; tools/rugakit/folds_ref.py, tests/shaders/
+// for r <= 0.5 and shortenings up to 40% (the quadrature's error; tools/rugakit/reference/folds.py, tests/shaders/
 // unit_folds). Written without a loop, as ruga_gauss_arc, so OSL folds it where its inputs are constant.
 void ruga_profile_arc_node(float c2, float u, float r, float s1, float s2, float s3, float s4, output float e,
                            output float du)

@@ -18,7 +18,7 @@
 //     y''(n) = -s / ((1 + n^2)^(3/2) S(s))  <  0                           (concave: narrow valleys)
 //
 // For n ~ N(0, 1) (the Gabor field is near-Gaussian for 8+ impulses per kernel; Lagae et al. 2009, Sec. 3):
-//     C1 = E[sqrt(1 + n^2)] = 1.3545308  (Gauss-Hermite, 200 nodes: tools/rugakit/folds_ref.py)
+//     C1 = E[sqrt(1 + n^2)] = 1.3545308  (Gauss-Hermite, 200 nodes: tools/rugakit/reference/folds.py)
 // so E[y] = 0, and as n and sqrt(1 + n^2) - C1 are uncorrelated (odd times even),
 //     Var[y] S^2 = 1 + s^2 (E[1 + n^2] - C1^2) = 1 + s^2 (2 - C1^2),  S(s) = sqrt(1 + 0.1652463 s^2)
 // so y keeps unit variance and zero mean: rho keeps its meaning (the height's standard deviation).

@@ -37,7 +37,7 @@
 // Elongated kernels (folds coherent along their crests). A fold is a long crest across the
 // compression; the isotropic envelope makes the height's autocorrelation along a crest (that of the kernel:
 // exp(-pi a^2 |tau|^2 / 2) without the window) fall to one half at 0.69 wavelengths for one octave, 1.34 for
-// half an octave (the windowed kernel's autocorrelation integrated numerically: tools/rugakit/folds_ref.py;
+// half an octave (the windowed kernel's autocorrelation integrated numerically: tools/rugakit/reference/folds.py;
 // the bare Gaussian's sqrt(2 ln 2 / pi) / a would say 0.94 and 1.82). Stretching the envelope by L across the frequency direction d (the crests' direction and, in 3D,
 // the normal, which a surface never samples),
 //     exp(-pi a^2 Q),  Q = (d.x)^2 + (|x|^2 - (d.x)^2) / L^2,  window W = (1 - Q/r^2)^2,

@@ -2,7 +2,7 @@
 // Copyright Contributors to the Ruga Project.
 //
 // Integer hashing and uniform random numbers, bit-exact across renderers and reproducible in NumPy
-// (tools/rugakit/noise_ref.py): OSL's own cellnoise/hashnoise are implementation details of each build, so
+// (tools/rugakit/reference/noise.py): OSL's own cellnoise/hashnoise are implementation details of each build, so
 // the noises use this instead. The mixer is Chris Wellons' "lowbias32" (xor-shift-multiply, bias ~0.17 of
 // the best possible), written with OSL's signed 32-bit ints: multiplication wraps modulo 2^32 and right
 // shifts are made logical by masking, so the bits equal the unsigned C version.

@@ -38,7 +38,7 @@
 // (2011, PRL 106, 105702) as r -> 1. Truncated at N = 4 for r <= RUGA_PHASOR_CREASE_MAX = 0.5 the tail left out is
 // under r^4 / (1 - r) = 0.13 of the first harmonic at the bound, 0.016 at r = 0.3. Its moments are closed:
 //     mean 0,  variance sum r^(2n-2) / 2,  slope variance (2 pi f)^2 sum n^2 r^(2n-2) / 2,
-// skewness (NumPy, tools/rugakit/folds_ref.py) -0.43 at r = 0.2, -0.67 at 0.3, -1.2 at 0.5; r = 0 is the sinusoid.
+// skewness (NumPy, tools/rugakit/reference/folds.py) -0.43 at r = 0.2, -0.67 at 0.3, -1.2 at 0.5; r = 0 is the sinusoid.
 // The field returns p_r / rms(p_r), unit variance, so rho and the physical amplitude keep their meaning (the
 // height's standard deviation).
 //

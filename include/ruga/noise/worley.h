@@ -5,7 +5,7 @@
 // feature points, exact in every case, in five metrics that all use every component of the difference
 // (MaterialX's genosl 3D Manhattan/Chebyshev distances drop z; these do not). One feature point per unit
 // cell: cell c holds c + 0.5 + jitter (u - 0.5), u = ruga_hash_to_unit3(ruga_cell_seed(c, seed)), 10 bits per
-// axis (include/ruga/noise/hash.h; one hash per visited cell), so tools/rugakit/noise_ref.py reproduces every
+// axis (include/ruga/noise/hash.h; one hash per visited cell), so tools/rugakit/reference/noise.py reproduces every
 // point and distance. The 2D variant hashes cell (ix, iy, 0) and uses components 0 and 1.
 //
 // ---------------------------------------------------------------------------------------------------------
@@ -309,7 +309,7 @@ void ruga_worley2(point q, float jitter, int metric, float exponent, int seed, o
 // product of Eq. 6's three steps is exactly the event above.
 // The jittered grid is more regular than Poisson (fewer near-ties), so its plateau share at threshold t is the
 // Poisson value at a smaller threshold t c(J). Fitted (max error) over the five metrics (Minkowski p = 0.75
-// and 3), jitter 0.5, 0.75 and 1 and t in [0.02, 0.2], against rugakit.noise_ref.worley at 12000 points:
+// and 3), jitter 0.5, 0.75 and 1 and t in [0.02, 0.2], against rugakit.reference.noise.worley at 12000 points:
 //     3D: c = 0.78 + 0.17 J, within 0.015        2D: c = 0.74 + 0.23 J, within 0.042
 // (Poisson alone, c = 1: within 0.055 at jitter 1, worse below). tests/shaders/micro_aa_bake checks it.
 

@@ -6,7 +6,7 @@
 // interface, the MaterialX nodedefs, the USD materials and the add-on all see one text), the noise-space
 // enum and the binding step with its warnings. The shader bodies (ruga/shaders/wrinkles.h,
 // ruga/shaders/microstructure.h) are functions of their inputs and outputs; shaders/*.osl and the generated
-// MaterialX genosl functions (tools/rugakit/mtlx.py) are thin wrappers that declare the parameters and call
+// MaterialX genosl functions (tools/rugakit/emit/mtlx.py) are thin wrappers that declare the parameters and call
 // them. The blocks carry no // comments (a line comment would end the macro): the help strings document them.
 
 #ifndef RUGA_SHADERS_COMMON_H

@@ -14,7 +14,7 @@
 // ruga_wrinklemaps_shade() takes the shader's inputs in declaration order, then base_gradient_connected (the
 // wrapper's isconnected(base_gradient)), then the outputs in declaration order, and writes every output;
 // shaders/ruga_wrinklemaps.osl declares the parameters (one RUGA_WRINKLE_MAP_PARAMETERS block per map) and calls
-// it, and tools/rugakit/mtlx.py generates the MaterialX genosl wrapper from the compiled interface.
+// it, and tools/rugakit/emit/mtlx.py generates the MaterialX genosl wrapper from the compiled interface.
 
 #ifndef RUGA_SHADERS_WRINKLEMAPS_H
 #define RUGA_SHADERS_WRINKLEMAPS_H

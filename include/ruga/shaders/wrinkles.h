@@ -11,7 +11,7 @@
 // ruga_wrinkles_shade() takes the shader's inputs in declaration order, then base_gradient_connected (the
 // wrapper's isconnected(base_gradient): a function cannot ask whether its argument is connected), then the
 // outputs in declaration order, and writes every output. shaders/ruga_wrinkles.osl declares the parameters
-// and calls it; tools/rugakit/mtlx.py generates the MaterialX genosl wrapper from the compiled interface.
+// and calls it; tools/rugakit/emit/mtlx.py generates the MaterialX genosl wrapper from the compiled interface.
 
 #ifndef RUGA_SHADERS_WRINKLES_H
 #define RUGA_SHADERS_WRINKLES_H

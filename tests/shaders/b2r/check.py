@@ -9,8 +9,8 @@ import subprocess
 
 import numpy as np
 
-from rugakit.harness import write_exr
-from rugakit.paths import REPO_ROOT as REPO
+from rugakit.io.exr import write_exr
+from rugakit.site.paths import REPO_ROOT as REPO
 
 RUGA = os.path.join(REPO, "tools", "ruga")
 A, K = 0.0004, 8.0  # sinusoid: 0.4 mm amplitude, 8 cycles across the 0.1 m plane (12.5 mm wavelength)

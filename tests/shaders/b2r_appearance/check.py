@@ -14,8 +14,8 @@ import subprocess
 
 import numpy as np
 
-from rugakit.harness import read_exr
-from rugakit.paths import REPO_ROOT as REPO
+from rugakit.io.exr import read_exr
+from rugakit.site.paths import REPO_ROOT as REPO
 
 RUGA = os.path.join(REPO, "tools", "ruga")
 SUNS = ("0.45,0,-1", "0.3,0.2,-1", "0.8,0.3,-1")

@@ -13,8 +13,8 @@ import os
 
 import numpy as np
 
-from rugakit.scenes import plane_analytic
-from rugakit.paths import REPO_ROOT as REPO
+from rugakit.reference.motions import plane_analytic
+from rugakit.site.paths import REPO_ROOT as REPO
 
 RES = [24, 24]
 OUTS = ["stretch", "compression", "area_ratio", "compression_dir", "rest_binding", "uv_binding", "wrinkle_amount",
@@ -170,7 +170,7 @@ def check_no_binding(ctx):
         assert np.unique(_px(ctx, name, "rest_binding")).tolist() == [0], f"{base}: rest_binding not 0 unbound"
         _zero_strain(ctx, name, f"{base} with no rest pose")
     # the shader's own warning, once (OSL suppresses identical repeats), through the renderer's log
-    from rugakit.harness import read_exr  # noqa: F401  (bpy site first)
+    from rugakit.io.exr import read_exr  # noqa: F401  (bpy site first)
 
     path = _variant(ctx, "plane_uniaxial_compress", "none_verbose", xform="cm")
     out = os.path.join(ctx.out_dir, "none_verbose.exr")

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rugakit.testshade import BENT_F, BENT_RADIUS, grid_strains, sample_points
+from rugakit.render.testshade import BENT_F, BENT_RADIUS, grid_strains, sample_points
 
 STRAIN_TOL = 1e-3
 ANGLE_TOL = 1.0

@@ -13,10 +13,10 @@ import os
 
 import numpy as np
 
-from rugakit import reference as R
-from rugakit.scenes import plane_analytic
-from rugakit.usdmesh import read_stage
-from rugakit.paths import REPO_ROOT as REPO
+from rugakit.reference import strain as R
+from rugakit.reference.motions import plane_analytic
+from rugakit.io.usdmesh import read_stage
+from rugakit.site.paths import REPO_ROOT as REPO
 
 SCENES = ["plane_rest", "plane_uniaxial_stretch", "plane_uniaxial_compress", "plane_biaxial", "plane_pure_shear",
           "plane_simple_shear", "plane_rigid", "plane_nonconformal"]
@@ -98,9 +98,9 @@ def check_matches_numpy_reference(ctx):
 
 
 def check_grid_matches_numpy_reference(ctx):
-    """testshade: every pixel against the exact strain of the grid's maps (rugakit.testshade.grid_strains:
-    NumPy Jacobians of the layer's rest pose and UV map and of testshade's P, eigensolved by rugakit.reference)."""
-    from rugakit.testshade import grid_strains
+    """testshade: every pixel against the exact strain of the grid's maps (rugakit.render.testshade.grid_strains:
+    NumPy Jacobians of the layer's rest pose and UV map and of testshade's P, eigensolved by rugakit.reference.strain)."""
+    from rugakit.render.testshade import grid_strains
 
     for scene in SCENES:
         for suffix, model, measure in VARIANTS:

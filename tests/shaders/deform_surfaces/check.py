@@ -8,7 +8,7 @@ triangle edge may be shaded by either neighbour (Cycles' bake samples a hair off
 the best of the triangles around it counts. Directions are compared where the principal stretches differ by
 more than 1e-3 (elsewhere every direction is principal).
 
-Continuous: the bending and twisting cylinders against their analytic fields (rugakit.scenes), with the
+Continuous: the bending and twisting cylinders against their analytic fields (rugakit.author.scenes), with the
 error at 96x80 below the error at 48x40 (discretisation error shrinks with refinement).
 """
 
@@ -18,10 +18,11 @@ import os
 
 import numpy as np
 
-from rugakit import reference as R
-from rugakit import scenes as S
-from rugakit.usdmesh import read_stage
-from rugakit.paths import REPO_ROOT as REPO
+from rugakit.reference import strain as R
+from rugakit.author import scenes as S
+from rugakit.reference import motions as M
+from rugakit.io.usdmesh import read_stage
+from rugakit.site.paths import REPO_ROOT as REPO
 
 TOL = 1e-3
 ANGLE = 1.0
@@ -126,7 +127,7 @@ def _field_error(ctx, name, scene_name, frame, analytic, bake_scene=None):
     H, W = cov.shape
     r, c = np.nonzero(cov)
     s, t = (c + 0.5) / W, 1 - (r + 0.5) / H
-    theta, z = 2 * np.pi * s, -0.5 * S.CYL_LENGTH + S.CYL_LENGTH * t
+    theta, z = 2 * np.pi * s, -0.5 * M.CYL_LENGTH + M.CYL_LENGTH * t
     a, b = analytic(theta, z, frame)
     s1, s2 = np.maximum(a, b), np.minimum(a, b)
     g1 = ctx.images[f"{name}.stretch"][r, c, 0] + 1
@@ -139,8 +140,8 @@ def _field_error(ctx, name, scene_name, frame, analytic, bake_scene=None):
 def check_continuous_fields_converge(ctx):
     extra = os.path.join(ctx.out_dir, "extra")
     S.write_scenes(extra, list(S.EXTRA))
-    for coarse, fine, analytic, bound in (("elbow_cage25", "elbow_fine", S.elbow_strain, 0.04),
-                                          ("twist25", "twist_fine", S.twist_strain, 1e-3)):
+    for coarse, fine, analytic, bound in (("elbow_cage25", "elbow_fine", M.elbow_strain, 0.04),
+                                          ("twist25", "twist_fine", M.twist_strain, 1e-3)):
         e_c = _field_error(ctx, coarse, None, 25, analytic)
         e_f = _field_error(ctx, f"{fine}25", None, 25, analytic, os.path.join(extra, fine + ".usda"))
         print(f"  {coarse} vs analytic: {e_c:.2e}; {fine}: {e_f:.2e}")

@@ -7,7 +7,7 @@ from __future__ import annotations
 import os
 
 import numpy as np
-from rugakit.paths import REPO_ROOT as REPO
+from rugakit.site.paths import REPO_ROOT as REPO
 
 OUTPUTS = ["tension", "stretch", "compression", "stretch_dir", "compression_dir", "area_ratio", "height",
            "displacement", "bump_normal", "wrinkle_amount", "coverage"]
@@ -141,7 +141,7 @@ def check_unknown_enum_values_are_rejected(ctx):
 def check_every_listed_option_is_accepted(ctx):
     """Every value an enum parameter's `options` metadata lists (what a host's popup offers) is one the shader
     accepts: no error in the renderer's log, for both shaders. Bake k sets every enum to its k-th option."""
-    from rugakit.info import query
+    from rugakit.contract.info import query
 
     for shader in ("ruga_wrinkles", "ruga_microstructure"):
         enums = {p["name"]: p["metadata"]["options"].split("|") for p in query(shader)["parameters"]

@@ -15,11 +15,11 @@ import subprocess
 
 import numpy as np
 
-from rugakit import folds_ref as FR
-from rugakit import reference as R
-from rugakit.presets import load_presets
-from rugakit.usdmesh import read_stage
-from rugakit.paths import REPO_ROOT as REPO
+from rugakit.reference import folds as FR
+from rugakit.reference import strain as R
+from rugakit.contract.presets import load_presets
+from rugakit.io.usdmesh import read_stage
+from rugakit.site.paths import REPO_ROOT as REPO
 
 FACE = os.path.join(REPO, "data", "ict_face", "ict_face_expressions.usdc")
 #: (x range as |x|, y max, z range) of the regions in the rest pose
@@ -99,7 +99,7 @@ def check_smile_eye_corners(ctx):
 def check_udim_bake_covers_both_tiles(ctx):
     """`ruga bake --udim auto` finds tiles 1001 and 1002 and writes one file each; each tile's coverage is the
     NumPy rasterisation of the UVs shifted into it."""
-    from rugakit.harness import read_exr
+    from rugakit.io.exr import read_exr
 
     pattern = os.path.join(ctx.out_dir, "udim.coverage.<UDIM>.exr")
     proc = subprocess.run([os.path.join(REPO, "tools", "ruga"), "bake", FACE, "--shader", "ruga_wrinkles", "--frame", "1",
@@ -281,7 +281,7 @@ def check_plane_region_partition(ctx):
     """Compressed plane (20 %): region2 = 1 folds at the Region 2 material's wavelength (power-spectrum peak
     across the folds within 5 % of 2 pi h (r/3)^(1/3), h = 1.2 mm, r = 60: 20.5 mm); region = region2 = 1 is
     the mean of the two single-region fields (the masks scaled by 1/(w1 + w2))."""
-    from rugakit.scenes import SWEEP_SIDE
+    from rugakit.reference.motions import SWEEP_SIDE
 
     h1 = ctx.images["plane_r1.height"][..., 0].astype(np.float64)
     h2 = ctx.images["plane_r2.height"][..., 0].astype(np.float64)
@@ -372,7 +372,7 @@ def check_region_wavelengths_at_smile(ctx):
     metric varies by 35 % around the mean the chart is made isometric at; the forehead skin the masks replace
     folds at half the cheek's wavelength and four times the eye corner's),
     and the rms frequency of the spectrum the shader sets up, from its analytic gradient, sqrt(E|grad h|^2 /
-    E h^2) / 2 pi, against the kernel's own (rugakit.folds_ref.kernel_rms_wavelength: 0.995 lambda for the eyes'
+    E h^2) / 2 pi, against the kernel's own (rugakit.reference.folds.kernel_rms_wavelength: 0.995 lambda for the eyes'
     narrow band, 0.934 lambda for the cheek's bandwidth 1; tolerance 7 %, the envelope's own slope adds a
     little). Without the masks (forehead skin everywhere) the rms wavelength is 10.1 mm on the cheek. The
     kernels are the smile_regions bake's region parameters, which are the presets' (checked here)."""
@@ -454,7 +454,7 @@ def check_bump_includes_the_masks_slope(ctx):
     wgrad = np.abs(dst(w[1])).sum(-1) + np.abs(dst(w[2])).sum(-1)
     sel = inner & (idx >= 0) & ~near & (wgrad > 0.25 * wgrad.max())
     # the phasor's vortices (cores far below a pixel, where the exact gradient peaks and central differences
-    # cannot follow) set aside, as rugakit.folds_ref.st_gradient_agreement does: under 1 % of the pixels
+    # cannot follow) set aside, as rugakit.reference.folds.st_gradient_agreement does: under 1 % of the pixels
     mag_g, mag_fd = np.linalg.norm(g, axis=-1), np.linalg.norm(fd, axis=-1)
     vortex = (mag_g > 6.0 * np.sqrt((mag_g[sel] ** 2).mean())) | (mag_fd > 6.0 * np.sqrt((mag_fd[sel] ** 2).mean()))
     assert (vortex & sel).sum() <= 0.01 * sel.sum(), "outlying slopes on more than 1 % of the pixels"

@@ -4,7 +4,7 @@
 
 The plane (scenes/compress_sweep.usda) is 0.2 m in rest length over st in [0, 1]; frame k is shortened
 along x by COMPRESS_SWEEP[k - 1]. References: the film-on-foundation formulas and the phasor profile's length
-condition in rugakit.folds_ref (written from Chen & Hutchinson 2004 and the profile's series with SciPy, not from
+condition in rugakit.reference.folds (written from Chen & Hutchinson 2004 and the profile's series with SciPy, not from
 the shader), and measurements made here with NumPy (the envelope of the fold band: folds_ref.envelope_cv).
 """
 
@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from rugakit import folds_ref as R
-from rugakit.presets import load_presets
-from rugakit.scenes import COMPRESS_SWEEP, SWEEP_SIDE
+from rugakit.reference import folds as R
+from rugakit.contract.presets import load_presets
+from rugakit.reference.motions import COMPRESS_SWEEP, SWEEP_SIDE
 
 P = load_presets()["skin"]["ruga_wrinkles"]
 H, RATIO = P["film_thickness"], P["stiffness_ratio"]

@@ -2,10 +2,10 @@
 # Copyright Contributors to the Ruga Project.
 """Issue #16: folds that follow a curved compression field, as numbers.
 
-bend_rings (rugakit.scenes.bend_deform) shortens a 0.1 m plane by 30 % along the radii of rings about
+bend_rings (rugakit.author.scenes.bend_deform) shortens a 0.1 m plane by 30 % along the radii of rings about
 o = (0, -0.1): the compression direction is radial everywhere (no shear: the map keeps angles), so folds should
 be rings with the material's wavelength. The references are that geometry (written here from the scene's
-definition), the film-on-foundation wavelength of rugakit.folds_ref, and NumPy measurements.
+definition), the film-on-foundation wavelength of rugakit.reference.folds, and NumPy measurements.
 """
 
 from __future__ import annotations
@@ -14,14 +14,16 @@ import os
 
 import numpy as np
 
-from rugakit import folds_ref as R
-from rugakit import scenes as S
-from rugakit.presets import load_presets
-from rugakit.reference import rasterize_uv
+from rugakit.reference import folds as R
+from rugakit.author import scenes as S
+from rugakit.author.scene import scene_text
+from rugakit.reference import motions as M
+from rugakit.contract.presets import load_presets
+from rugakit.reference.strain import rasterize_uv
 
 P = load_presets()["skin_elbow"]["ruga_wrinkles"]
 LAM = R.wavelength(P["film_thickness"], P["stiffness_ratio"])
-SIDE, CENTRE = S.BEND_SIDE, S.BEND_CENTRE
+SIDE, CENTRE = M.BEND_SIDE, M.BEND_CENTRE
 
 
 def _h(ctx, name):
@@ -100,7 +102,7 @@ def check_no_seams_between_triangles(ctx):
     impulses, so the phase jumps at triangle edges by the turn of the direction across the edge times the
     kernel's reach along the crest. The Gabor sum turns that into a height jump scaled by its envelope, the
     phasor into one at full contrast everywhere (and larger where the intensity is low and the phase moves
-    most, as 1 / |G|): measured (rugakit.folds_ref.facet_seams) on 2.1 mm faces of a field turning at radii
+    most, as 1 / |G|): measured (rugakit.reference.folds.facet_seams) on 2.1 mm faces of a field turning at radii
     50-150 mm, 0.058 (phasor) and 0.028 (Gabor option) of the rms height for the elbow preset, bounded at 7 % and
     4 %; about half as much for the forehead's long crests on faces half the size (subdividing, or binding
     per-vertex strain, is the remedy)."""
@@ -108,7 +110,7 @@ def check_no_seams_between_triangles(ctx):
     fine_scene = S.bend_rings(2 * S.BEND_N)
     path = os.path.join(ctx.out_dir, "bend_rings_fine.usda")
     with open(path, "w", encoding="utf-8") as fh:
-        fh.write(S.scene_text(fine_scene))
+        fh.write(scene_text(fine_scene))
     ctx.bake("forehead96", path, ["height"], [1024, 1024], args=["--preset", "skin_forehead"])
     seams = {}
     for name in ("bend", "bend_gabor", "cheek", "forehead48"):

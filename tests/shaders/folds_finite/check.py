@@ -4,7 +4,7 @@
 
 The plane (scenes/compress_sweep.usda) is 0.2 m in rest length over st in [0, 1]; frame k is shortened along x by
 COMPRESS_SWEEP[k - 1]. The reference is Jiang et al. 2007's released wavelength carried back to the rest pose
-(rugakit.folds_ref.jiang_rest_wavelength), not the shader's code; the wavelength is measured from the power
+(rugakit.reference.folds.jiang_rest_wavelength), not the shader's code; the wavelength is measured from the power
 spectrum across the folds, as tests/shaders/folds does, and compared as the ratio of the finite-strain bake to the
 small-strain bake of the same frame and seed (the spectral estimator's own bias, +1.5 % in tests/shaders/folds,
 cancels in the ratio).
@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from rugakit import folds_ref as R
-from rugakit.presets import load_presets
-from rugakit.scenes import COMPRESS_SWEEP, SWEEP_SIDE
+from rugakit.reference import folds as R
+from rugakit.contract.presets import load_presets
+from rugakit.reference.motions import COMPRESS_SWEEP, SWEEP_SIDE
 
 P = load_presets()["skin_elbow"]["ruga_wrinkles"]
 H, RATIO = P["film_thickness"], P["stiffness_ratio"]

@@ -4,7 +4,7 @@
 
 The plane (scenes/compress_sweep.usda) is 0.2 m in rest length over st in [0, 1]; frame k is shortened along x by
 COMPRESS_SWEEP[k - 1] (6: 10 %, 7: 20 %, 8: 30 %, 9: 40 %). References: the square-root growth of the
-subharmonic past its onset (Brau et al. 2011) written here, the film formulas of rugakit.folds_ref, and
+subharmonic past its onset (Brau et al. 2011) written here, the film formulas of rugakit.reference.folds, and
 measurements made here with NumPy on the baked heights.
 """
 
@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from rugakit import folds_ref as R
-from rugakit.presets import load_presets
-from rugakit.scenes import COMPRESS_SWEEP, SWEEP_SIDE
+from rugakit.reference import folds as R
+from rugakit.contract.presets import load_presets
+from rugakit.reference.motions import COMPRESS_SWEEP, SWEEP_SIDE
 
 P = load_presets()["skin_elbow"]["ruga_wrinkles"]
 H, RATIO = P["film_thickness"], P["stiffness_ratio"]

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rugakit import noise_ref as N
+from rugakit.reference import noise as N
 
 FOOTPRINT_PX = 4.0  # filter_width 8 x the bake's half-pixel differentials
 # bake tag -> (footprint in cells, bound on the filtered/hard energy ratio above the footprint's Nyquist,

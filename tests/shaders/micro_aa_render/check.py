@@ -8,7 +8,7 @@ from __future__ import annotations
 import os
 
 import numpy as np
-from rugakit.paths import REPO_ROOT as REPO
+from rugakit.site.paths import REPO_ROOT as REPO
 
 RES = 48
 # camera height over the plane -> what a pixel spans (the camera's field is 0.72 x its height): at the skin

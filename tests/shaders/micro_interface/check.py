@@ -10,8 +10,8 @@ import subprocess
 
 import numpy as np
 
-from rugakit.presets import load_presets
-from rugakit.paths import REPO_ROOT as REPO
+from rugakit.contract.presets import load_presets
+from rugakit.site.paths import REPO_ROOT as REPO
 
 RUGA = os.path.join(REPO, "tools", "ruga")
 SHADER = "ruga_microstructure"

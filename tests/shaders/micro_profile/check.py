@@ -2,7 +2,7 @@
 # Copyright Contributors to the Ruga Project.
 """The furrow cross-section against the cells' geometry.
 
-The feature points come from NumPy (rugakit.noise_ref, the header's hash and jitter; octave 0's seed is
+The feature points come from NumPy (rugakit.reference.noise, the header's hash and jitter; octave 0's seed is
 ruga_hash(seed, 0)). A Voronoi edge between neighbouring points a and b is the bisector where f0 and f1 are
 their distances; across it, twice the distance to the bisector is what the distance measure's step thresholds,
 so its furrow is sigma_t cells wide at half depth for every Furrow Profile (the ramp is centred on sigma_t) and
@@ -19,7 +19,7 @@ import tomllib
 import numpy as np
 from scipy.ndimage import map_coordinates
 
-from rugakit import noise_ref as N
+from rugakit.reference import noise as N
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 with open(os.path.join(HERE, "test.toml"), "rb") as fh:

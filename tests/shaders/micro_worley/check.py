@@ -1,13 +1,13 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""worley.h against rugakit.noise_ref.worley (same hash, same feature points, brute force over a cube of cells
+"""worley.h against rugakit.reference.noise.worley (same hash, same feature points, brute force over a cube of cells
 that worley.h's bound proves sufficient), and the cases where a 3x3x3 / 3x3 search is wrong."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from rugakit import noise_ref as N
+from rugakit.reference import noise as N
 
 TOL = 1e-5
 # Cycles' OSL pow is a fast approximation: 1.2e-5 relative error, measured (pow(x, 0.75) and pow(x, 4/3) over

@@ -4,7 +4,7 @@
 
 References: the closed-form principal stretches of the affine planes (scenes.plane_analytic), the rings of
 bend_rings (the compression is radial about a point below the plane, scenes.bend_deform) with the
-film-on-foundation wavelength (folds_ref), and rugakit.folds_ref.facet_seams for the jumps at triangle edges.
+film-on-foundation wavelength (folds_ref), and rugakit.reference.folds.facet_seams for the jumps at triangle edges.
 """
 
 from __future__ import annotations
@@ -14,12 +14,14 @@ import subprocess
 
 import numpy as np
 
-from rugakit import folds_ref as R
-from rugakit import scenes as S
-from rugakit.paths import REPO_ROOT
-from rugakit.presets import load_presets
-from rugakit.reference import rasterize_uv
-from rugakit.strain import mesh_strain, write_layer
+from rugakit.reference import folds as R
+from rugakit.author import scenes as S
+from rugakit.author.scene import scene_text
+from rugakit.reference import motions as M
+from rugakit.site.paths import REPO_ROOT
+from rugakit.contract.presets import load_presets
+from rugakit.reference.strain import rasterize_uv
+from rugakit.author.strain import mesh_strain, write_layer
 
 RUGA = os.path.join(REPO_ROOT, "tools", "ruga")
 RES = [24, 24]
@@ -30,7 +32,7 @@ TOL = 1e-4
 def _scene(ctx, name, scene=None):
     path = os.path.join(ctx.out_dir, f"{name}.usda")
     with open(path, "w", encoding="utf-8") as fh:
-        fh.write(S.scene_text(scene or getattr(S, name)()))
+        fh.write(scene_text(scene or getattr(S, name)()))
     return path
 
 
@@ -59,7 +61,7 @@ def check_closed_form_through_the_primvars(ctx):
     and compression direction, as the derivatives give them, via the Pref parameter and the shader's lookup."""
     for base in ("plane_uniaxial_compress", "plane_pure_shear", "plane_simple_shear", "plane_nonconformal",
                  "plane_rigid"):
-        a = S.plane_analytic(base)
+        a = M.plane_analytic(base)
         layer = _strain_layer(ctx, base)
         for bind in ("param", "lookup"):
             name = f"{base}.vertex.{bind}"
@@ -132,7 +134,7 @@ def check_no_seams_on_a_curved_field(ctx):
     assert np.unique(ctx.images["bend.vertex.strain_binding"][..., 0]).tolist() in ([1.0], [0.0, 1.0])
     # wavelength across the rings: the power-spectrum peak along the radii
     h = ctx.images["bend.vertex.height"][..., 0].astype(np.float64)
-    prof, rho, _ = R.ring_resample(h, S.BEND_SIDE, (0.0, -S.BEND_CENTRE), 0.055, 0.145, nr=1440, nphi=400)
+    prof, rho, _ = R.ring_resample(h, M.BEND_SIDE, (0.0, -M.BEND_CENTRE), 0.055, 0.145, nr=1440, nphi=400)
     got = R.spectral_peak_wavelength(prof, rho[1] - rho[0])
     print(f"    wavelength across the rings {got * 1e3:.2f} mm, formula {lam * 1e3:.2f} mm")
     assert abs(got / lam - 1) < 0.05
@@ -160,18 +162,18 @@ def check_crests_coherent_along_curved_rings(ctx):
                  args=["--preset", "skin_elbow"])
     grads = np.stack([ctx.images[f"elbow.{n}.height_gradient"][..., :2].astype(np.float64)
                       for n in ("vertex", "vertex1", "vertex2")])
-    angles = R.ring_crest_angles(grads, S.BEND_SIDE, (0.0, -S.BEND_CENTRE))
+    angles = R.ring_crest_angles(grads, M.BEND_SIDE, (0.0, -M.BEND_CENTRE))
     print(f"    crests vs rings (three seeds pooled): max {max(angles):.2f} deg over {len(angles)} tiles")
     assert len(angles) > 48 and max(angles) < 5.0, f"crests off the rings by up to {max(angles):.1f} deg"
     ctx.bake("elbow.flat", _scene(ctx, "plane_uniaxial_compress"), ["height"], [512, 512], args=["--preset", "skin_elbow"])
     flat = ctx.images["elbow.flat.height"][..., 0].astype(np.float64)
-    dx = S.BEND_SIDE / flat.shape[0]
+    dx = M.BEND_SIDE / flat.shape[0]
     rows = {}
     for r0, r1 in ((0.06, 0.09), (0.09, 0.12), (0.12, 0.145)):
         got = {}
         for tag in paths:
             h = ctx.images[f"elbow.{tag}.height"][..., 0].astype(np.float64)
-            p, _, phi = R.ring_resample(h, S.BEND_SIDE, (0.0, -S.BEND_CENTRE), r0, r1)
+            p, _, phi = R.ring_resample(h, M.BEND_SIDE, (0.0, -M.BEND_CENTRE), r0, r1)
             ds = 0.5 * (r0 + r1) * (phi[1] - phi[0])
             got[tag] = R.half_correlation_lag(p, ds) / lam
         m = int(round(ds * len(phi) / dx))  # the flat plane along its crests (y), in windows of the band's arc

@@ -1,12 +1,12 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""response.h (physical) and folds.h against rugakit.folds_ref (SciPy, Gauss-Hermite), pixel by pixel."""
+"""response.h (physical) and folds.h against rugakit.reference.folds (SciPy, Gauss-Hermite), pixel by pixel."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from rugakit import folds_ref as R
+from rugakit.reference import folds as R
 
 FILM = 0.0002
 

@@ -32,8 +32,8 @@ def check_gradient(ctx):
 
 
 def _half(p, dl):
-    """Lag at which the autocorrelation along axis 0 falls below 1/2 (rugakit.folds_ref)."""
-    from rugakit.folds_ref import half_correlation_lag
+    """Lag at which the autocorrelation along axis 0 falls below 1/2 (rugakit.reference.folds)."""
+    from rugakit.reference.folds import half_correlation_lag
 
     return half_correlation_lag(p, dl, 0)
 
@@ -125,9 +125,9 @@ def _along_crest_half(v, ang):
 
 def check_elongation_along_the_crests(ctx):
     """The header's claim: the along-crest autocorrelation is the kernel's, stretched by L. Reference: the
-    windowed kernel's autocorrelation integrated in NumPy (rugakit.folds_ref.kernel_crest_half), 2D variant
+    windowed kernel's autocorrelation integrated in NumPy (rugakit.reference.folds.kernel_crest_half), 2D variant
     (its direction lies in the plane); one realisation over 20 wavelengths, hence 25%."""
-    from rugakit.folds_ref import kernel_crest_half
+    from rugakit.reference.folds import kernel_crest_half
 
     for name, L in (("g2", 1.0), ("g2c", 2.5)):
         expect = kernel_crest_half(1.0, L, FREQ)

@@ -1,12 +1,12 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""hash.h against rugakit.noise_ref, bit for bit."""
+"""hash.h against rugakit.reference.noise, bit for bit."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from rugakit import noise_ref as N
+from rugakit.reference import noise as N
 
 
 def check_bit_exact(ctx):

@@ -8,7 +8,7 @@ import numpy as np
 from numpy.polynomial.hermite_e import hermegauss
 from numpy.polynomial.legendre import leggauss
 
-from rugakit import noise_ref as N
+from rugakit.reference import noise as N
 
 CASES = {"euclidean3": ("euclidean", 3, 0.06, 0.06), "manhattan3": ("manhattan", 3, 0.06, 0.06),
          "chebyshev2": ("chebyshev", 2, 0.06, 0.06), "hard2": ("euclidean", 2, 0.0, 0.04),

@@ -1,13 +1,13 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""phasor.h and response.h (7) against rugakit.folds_ref (NumPy series, SciPy quadrature), pixel by pixel; the
+"""phasor.h and response.h (7) against rugakit.reference.folds (NumPy series, SciPy quadrature), pixel by pixel; the
 field's sign invariance, gradient and envelope."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from rugakit import folds_ref as R
+from rugakit.reference import folds as R
 
 ECR = R.critical_strain(100.0)
 

@@ -15,7 +15,7 @@ SOURCES = {"param": 1, "primvar": 2, "uv": 3}
 
 
 def check_sources_agree_with_the_closed_form(ctx):
-    from rugakit.scenes import plane_analytic
+    from rugakit.reference.motions import plane_analytic
 
     a = plane_analytic("plane_uniaxial_compress")
     for name, code in SOURCES.items():

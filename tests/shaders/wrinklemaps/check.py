@@ -4,7 +4,7 @@
 
 A map at UV angle theta answers to the rest direction r = J (cos theta, sin theta), J the plane's rest Jacobian
 of the UV map (diag(width, height): st spans the plane); its stretch is lambda = |F r| / |r| with the plane's
-deformation gradient F (rugakit.scenes.PLANE_MAPS, the generator's own F: the shader sees only the mesh), its
+deformation gradient F (rugakit.author.scenes.PLANE_MAPS, the generator's own F: the shader sees only the mesh), its
 compression eps = 1/lambda - 1, and its weight t = clamp((eps - onset)/(full - onset)), 3t^2 - 2t^3 (smooth)
 or t (linear), raised to gamma.
 """
@@ -18,8 +18,8 @@ import tomllib
 
 import numpy as np
 
-from rugakit.exrio import read_exr, write_exr
-from rugakit.scenes import PLANE_MAPS, PLANE_SIDE, _rot2
+from rugakit.io.exr import read_exr, write_exr
+from rugakit.reference.motions import PLANE_MAPS, PLANE_SIDE, _rot2
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TOL = 1e-3

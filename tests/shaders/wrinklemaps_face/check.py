@@ -14,7 +14,7 @@ import subprocess
 
 import numpy as np
 
-from rugakit.bpyenv import ensure_bpy_site
+from rugakit.site.bpyenv import ensure_bpy_site
 
 REGIONS = os.path.join("data", "ict_face", "ict_face_regions.1001.png")
 RES = 128

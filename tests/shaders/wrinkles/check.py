@@ -19,9 +19,9 @@ PLANE = 0.1
 
 def _physical_rho() -> float:
     """Physical mode's rho: the Gaussian fold field's rms at full_compression (eps_c 0.25, shortening 0.2) for
-    the skin_elbow preset, from rugakit.folds_ref (SciPy), not from the shader."""
-    from rugakit import folds_ref as R
-    from rugakit.presets import load_presets
+    the skin_elbow preset, from rugakit.reference.folds (SciPy), not from the shader."""
+    from rugakit.reference import folds as R
+    from rugakit.contract.presets import load_presets
 
     p = load_presets()["skin_elbow"]["ruga_wrinkles"]
     e = p["full_compression"] / (1.0 + p["full_compression"])

@@ -1,0 +1,439 @@
+# SPDX-License-Identifier: BSD-3-Clause
+# Copyright Contributors to the Ruga Project.
+"""``ruga mtlx``: MaterialX node definitions for the compiled shaders, with OSL (genosl) implementations.
+
+Writes a MaterialX data library (default ``build/materialx/``)::
+
+    ruga/ruga_defs.mtlx                 one <nodedef> per shader, from its compiled interface (oslquery):
+                                        inputs with uiname/doc/uifolder/uimin/uimax/uisoftmin/uisoftmax/enum,
+                                        one <output> per shader output with its default (and defaultinput)
+    ruga/genosl/ruga_genosl_impl.mtlx   <implementation target="genosl" file=... function=...> per nodedef
+    ruga/genosl/mx_<shader>.osl         the OSL function each implementation calls
+
+MaterialX genosl implementations are OSL *functions* (inputs, then outputs as ``output`` arguments), thin
+wrappers over shared functions as MaterialX's own are (``mx_fractal3d_float.osl`` over ``mx_funcs.h``). Each
+shader's body is a function in a header, ``<name>_shade()`` in ``include/ruga/shaders/<name without ruga_>.h``,
+taking the shader's inputs in declaration order, one int per ``CONNECTION_FLAGS`` input it has, then the
+outputs; ``shaders/<name>.osl`` is the same kind of wrapper. So everything here comes from the compiled
+interface (oslquery: names, types, order, defaults, metadata) and the header's path: no OSL is parsed.
+``mx_<shader>`` includes the header, converts from MaterialX's types (vector3, vector2, color3), initialises
+each output to its .oso default (the body writes every output) and calls the body. The genosl file needs
+``include/`` on the OSL include path, as the shaders do.
+
+Binding, by MaterialX's standard mechanisms (MaterialX Specification, "Geometric Properties"): ``st`` is a
+vector2 with ``defaultgeomprop="UV0"`` (a predefined geomprop: texcoord index 0). The rest pose is no standard
+geometric property (those are position, normal, tangent, bitangent, texcoord, geomcolor), so ``Pref`` keeps the
+shader's constant default and the user binds it: a ``<geompropvalue geomprop="NAME" type="vector3">`` of the
+primvar the asset stores (``Pref``, ``rest_position``, ...), connected directly or through a nodegraph input.
+Left unbound, the shader looks the rest pose up itself (``getattribute``). ``--check`` builds its document
+that way.
+
+Outputs carry MaterialX's fallbacks for applications without an implementation: ``defaultinput`` where an
+output passes an input through when the node does nothing (``height`` <- ``base_height``, ``height_gradient``
+<- ``base_gradient``, ``roughness`` <- ``base_roughness``), and ``default`` = the output's constant OSL default
+(omitted only where the OSL default is not a constant, e.g. ``bump_normal = N``: no constant is right there).
+
+``--check`` loads the library with MaterialX's standard libraries and validates every document, generates
+OSL with MaterialX's OslShaderGenerator for a document that uses every node (layered as the beauty network
+is), and compiles each generated shader with ``tools/ruga oslc``. Code generation needs the PyPI
+``MaterialX`` wheel: bpy's embedded MaterialX has no genosl library. Interfaces are read in a subprocess, so
+this process never puts bpy's MaterialX on ``sys.path`` first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from typing import Any
+
+from ..site.errors import RugaError
+from ..contract.network import layer_connections, network_order
+from ..site.paths import INCLUDE_DIR, REPO_ROOT, build_dir
+
+LIBRARY = "ruga"
+#: OSL type -> MaterialX type
+MX_TYPES = {"float": "float", "int": "integer", "string": "string", "color": "color3",
+            "point": "vector3", "vector": "vector3", "normal": "vector3", "matrix": "matrix44"}
+#: MaterialX type -> OSL type genosl declares for it
+GENOSL_TYPES = {"float": "float", "integer": "int", "string": "string", "color3": "color", "vector3": "vector",
+                "vector2": "vector2", "matrix44": "matrix"}
+#: primvar-bound inputs (lockgeom=0): name -> (MaterialX type, defaultgeomprop or None for a value default)
+GEOM_BINDINGS = {"Pref": ("vector3", None), "__Pref": ("vector3", None), "st": ("vector2", "UV0")}
+#: the primvar the --check document binds to Pref through a geompropvalue node
+REST_PRIMVAR = "Pref"
+#: inputs the body function is told are connected (a trailing int argument after the inputs): the .osl passes
+#: isconnected(); genosl, which has none (a connected input is a local there), passes this expression of it: an
+#: unconnected base_gradient is the zero default, and a connected zero gradient means a flat layer below, where
+#: differentiating base_height gives the same zero (a shading-time test: OSL cannot fold the other branch away)
+CONNECTION_FLAGS = {"base_gradient": "dot({v}, {v}) > 0.0"}
+#: output -> input it passes through when the node has no effect (MaterialX nodedef output defaultinput)
+PASS_THROUGH = {"height": "base_height", "height_gradient": "base_gradient", "roughness": "base_roughness"}
+
+
+# ------------------------------------------------------------------------------------------ interfaces
+def load_interfaces(shaders: list[str]) -> dict[str, Any]:
+    """Interfaces (``rugakit.contract.info.query``), read in a subprocess (oslquery needs bpy's site, which this
+    process, MaterialX's, keeps off its path): ``{"shaders": [...]}``."""
+    code = ("import json, sys\n"
+            "from rugakit.contract.info import query\n"
+            "print(json.dumps({'shaders': [query(n) for n in sys.argv[1:]]}))\n")
+    env = dict(os.environ, PYTHONPATH=os.path.join(REPO_ROOT, "tools") + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.run([sys.executable, "-c", code, *shaders], capture_output=True, text=True, env=env)
+    if proc.returncode != 0:
+        last = (proc.stderr.strip().splitlines() or ["unknown error"])[-1]
+        raise RugaError(f"cannot read the shader interfaces: {last}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def _mx_port(p: dict[str, Any]) -> str:
+    md = p["metadata"]
+    if not p["output"] and p["name"] in GEOM_BINDINGS and md.get("lockgeom", 1) == 0:
+        return GEOM_BINDINGS[p["name"]][0]
+    t = MX_TYPES.get(p["type"])
+    if t is None:
+        raise RugaError(f"parameter '{p['name']}' has type {p['type']}, which has no MaterialX equivalent")
+    return t
+
+
+def body_header(name: str) -> str:
+    """The include path of a shader's body (``ruga_wrinkles`` -> ``ruga/shaders/wrinkles.h``), checked."""
+    rel = f"ruga/shaders/{name[len('ruga_'):] if name.startswith('ruga_') else name}.h"
+    if not os.path.isfile(os.path.join(INCLUDE_DIR, rel)):
+        raise RugaError(f"{name}: its body {os.path.join('include', rel)} (function {name}_shade) does not exist")
+    return rel
+
+
+def _osl_literal(t: str, v: Any) -> str:
+    """An OSL constant of type t for a default value as oslquery reports it."""
+    if t == "string":
+        return json.dumps(str(v if v is not None else ""))
+    if t == "int":
+        return str(int(v or 0))
+    if t == "float":
+        return f"{float(v or 0.0):.9g}"
+    vals = list(v) if isinstance(v, (list, tuple)) else [v or 0.0] * 3
+    return f"{t}(" + ", ".join(f"{float(x):.9g}" for x in vals) + ")"
+
+
+def function_source(info: dict[str, Any]) -> str:
+    """The genosl function file for one shader (see the module doc): a wrapper over its body function."""
+    name = info["name"]
+    header = body_header(name)
+    params = info["parameters"]
+    names = {p["name"] for p in params if not p["output"]}
+    args, locals_, copies = [], [], []
+    for p in params:
+        n, t, mt = p["name"], p["type"], _mx_port(p)
+        gt = GENOSL_TYPES[mt]
+        if p["output"]:
+            args.append(f"output {gt} {n}_out")
+            locals_.append(f"    {t} {n} = {_osl_literal(t, p['default'])};")
+            copies.append(f"    {n}_out = {gt}({n});" if gt != t else f"    {n}_out = {n};")
+        else:
+            args.append(f"{gt} {n}_in")
+            if mt == "vector2":
+                locals_.append(f"    {t} {n} = {t}({n}_in.x, {n}_in.y, 0);")
+            elif gt != t:
+                locals_.append(f"    {t} {n} = {t}({n}_in);")
+            else:
+                locals_.append(f"    {t} {n} = {n}_in;")
+    call = [p["name"] for p in params if not p["output"]]
+    call += [CONNECTION_FLAGS[n].format(v=n) for n in CONNECTION_FLAGS if n in names]
+    call += [p["name"] for p in params if p["output"]]
+    return (f"// Generated by tools/ruga mtlx from {name}.oso: do not edit.\n"
+            f"// MaterialX genosl implementation of ND_{name}: a wrapper over {name}_shade() ({header}).\n"
+            f"#include \"{header}\"\n\n"
+            f"// Called by MaterialX: inputs in nodedef order, then the outputs.\n"
+            f"void mx_{name}(" + ",\n        ".join(args) + ")\n{\n" + "\n".join(locals_) + "\n"
+            f"    {name}_shade(" + ", ".join(call) + ");\n" + "\n".join(copies) + "\n}\n")
+
+
+# ------------------------------------------------------------------------------------------- MaterialX
+def _materialx(need_gen: bool) -> Any:
+    try:
+        import MaterialX as mx
+    except ImportError:
+        mx = None
+    if mx is not None and need_gen:
+        try:
+            from MaterialX import PyMaterialXGenOsl  # noqa: F401
+            from MaterialX import PyMaterialXGenShader  # noqa: F401
+        except ImportError:
+            mx = None
+    if mx is None and not need_gen:
+        from ..site.bpyenv import ensure_bpy_site
+
+        ensure_bpy_site()
+        import MaterialX as mx
+    if mx is None:
+        raise RugaError("MaterialX code generation needs the PyPI 'MaterialX' wheel with genosl (bpy's embedded "
+                        "MaterialX has none): re-run 'cmake -S . -B build' to install requirements/render.txt")
+    return mx
+
+
+def _value_string(mt: str, v: Any) -> str | None:
+    if v is None:
+        return None
+    if mt in ("vector3", "color3", "vector2"):
+        vals = list(v) if isinstance(v, (list, tuple)) else [v] * 3
+        return ", ".join(f"{float(x):.9g}" for x in vals[: (2 if mt == "vector2" else 3)])
+    if mt == "float":
+        return f"{float(v):.9g}"
+    if mt == "integer":
+        return str(int(v))
+    return str(v)
+
+
+def _set_ui(port: Any, p: dict[str, Any], mt: str) -> None:
+    md = p["metadata"]
+    if md.get("label"):
+        port.setAttribute("uiname", str(md["label"]))
+    if md.get("help"):
+        port.setDocString(str(md["help"]))
+    if p["output"]:
+        return
+    if md.get("page"):
+        port.setAttribute("uifolder", str(md["page"]).replace(".", "/"))
+    for key, attr in (("min", "uimin"), ("max", "uimax"), ("slidermin", "uisoftmin"), ("slidermax", "uisoftmax")):
+        if key in md and mt in ("float", "integer", "vector3", "color3"):
+            port.setAttribute(attr, _value_string(mt, md[key]))
+    if md.get("widget") in ("popup", "mapper") and md.get("options"):
+        items = [o for o in str(md["options"]).split("|") if o]
+        if md["widget"] == "mapper":
+            port.setAttribute("enum", ",".join(o.rsplit(":", 1)[0] for o in items))
+            port.setAttribute("enumvalues", ",".join(o.rsplit(":", 1)[-1] for o in items))
+        else:
+            port.setAttribute("enum", ",".join(items))
+        port.setIsUniform(True)
+    if mt == "string":
+        port.setIsUniform(True)
+
+
+def _escape_attributes(xml: str) -> str:
+    """MaterialX's writer leaves '<' and '>' raw inside attribute values (help texts such as "(<= 0)"): not
+    well-formed XML for strict parsers. Escape them; MaterialX reads the entities back as the characters."""
+    return re.sub(r'="([^"]*)"', lambda m: '="' + m.group(1).replace("<", "&lt;").replace(">", "&gt;") + '"', xml)
+
+
+def build_library(data: dict[str, Any], out_dir: str) -> list[str]:
+    """Write the library for the shaders in ``data`` (from :func:`load_interfaces`); return the files."""
+    mx = _materialx(need_gen=False)
+    lib = os.path.join(out_dir, LIBRARY)
+    gen = os.path.join(lib, "genosl")
+    os.makedirs(gen, exist_ok=True)
+    defs, impls = mx.createDocument(), mx.createDocument()
+    written = []
+    files: dict[str, str] = {}
+    for info in data["shaders"]:
+        name = info["name"]
+        files[os.path.join(gen, f"mx_{name}.osl")] = function_source(info)
+        nd = defs.addNodeDef(f"ND_{name}", "", name)
+        for o in list(nd.getOutputs()):
+            nd.removeOutput(o.getName())
+        nd.setNodeGroup("procedural3d")
+        nd.setVersionString("1.0")
+        nd.setDefaultVersion(True)
+        help_ = info["shader_metadata"].get("help")
+        if help_:
+            nd.setDocString(str(help_))
+        inputs = {p["name"]: _mx_port(p) for p in info["parameters"] if not p["output"]}
+        for p in info["parameters"]:
+            mt = _mx_port(p)
+            if p["output"]:
+                port = nd.addOutput(p["name"], mt)
+                through = PASS_THROUGH.get(p["name"])
+                if through is not None and inputs.get(through) == mt:
+                    port.setAttribute("defaultinput", through)
+                if p.get("default_known", True) and _value_string(mt, p["default"]) is not None:
+                    port.setAttribute("default", _value_string(mt, p["default"]))
+            else:
+                port = nd.addInput(p["name"], mt)
+                bound = p["name"] in GEOM_BINDINGS and p["metadata"].get("lockgeom", 1) == 0
+                if bound and GEOM_BINDINGS[p["name"]][1]:
+                    port.setAttribute("defaultgeomprop", GEOM_BINDINGS[p["name"]][1])
+                elif p.get("default_known", True) and _value_string(mt, p["default"]) is not None:
+                    port.setValueString(_value_string(mt, p["default"]))
+            _set_ui(port, p, mt)
+        im = impls.addImplementation(f"IM_{name}_genosl")
+        im.setAttribute("nodedef", f"ND_{name}")
+        im.setAttribute("file", f"mx_{name}.osl")
+        im.setAttribute("function", f"mx_{name}")
+        im.setAttribute("target", "genosl")
+    from ..io.atomic import atomic_output
+
+    for path, doc in ((os.path.join(lib, "ruga_defs.mtlx"), defs), (os.path.join(gen, "ruga_genosl_impl.mtlx"), impls)):
+        with atomic_output(path) as tmp:
+            with open(tmp, "w", encoding="utf-8") as fh:
+                fh.write(_escape_attributes(mx.writeToXmlString(doc)))
+        written.append(path)
+    for path, text in files.items():
+        with atomic_output(path) as tmp:
+            with open(tmp, "w", encoding="utf-8") as fh:
+                fh.write(text)
+        written.append(path)
+    return written
+
+
+def _stdlib(mx: Any) -> tuple[Any, Any]:
+    search = mx.getDefaultDataSearchPath()
+    libs = mx.createDocument()
+    mx.loadLibraries(mx.getDefaultDataLibraryFolders(), search, libs)
+    return libs, search
+
+
+def _no_pragma_once(text: str) -> str:
+    """Drop ``#pragma once`` lines. ``tools/ruga oslc`` inlines every header into one file (each once), where
+    the embedded OSL 1.14 compiler crashes (SIGSEGV) on a ``#pragma once`` — MaterialX's genosl headers have
+    them. Without them the headers still go in once: the front end inlines each file a single time."""
+    return re.sub(r"^[ \t]*#[ \t]*pragma[ \t]+once[ \t]*$", "// (#pragma once removed for tools/ruga oslc)",
+                  text, flags=re.M)
+
+
+def check_library(out_dir: str, data: dict[str, Any], keep: str | None = None) -> list[str]:
+    """Validate the library and compile the OSL MaterialX generates from it; return report lines."""
+    mx = _materialx(need_gen=True)
+    from MaterialX import PyMaterialXGenOsl as mx_gen_osl
+    from MaterialX import PyMaterialXGenShader as mx_gen_shader
+
+    lib = os.path.join(out_dir, LIBRARY)
+    report: list[str] = []
+    libs, search = _stdlib(mx)
+    for rel in ("ruga_defs.mtlx", os.path.join("genosl", "ruga_genosl_impl.mtlx")):
+        path = os.path.join(lib, rel)
+        doc = mx.createDocument()
+        doc.importLibrary(libs)  # the standard libraries (UV0 and the stdlib types live there)
+        try:
+            mx.readFromXmlFile(doc, path)
+        except Exception as exc:  # MaterialX raises its own ExceptionParseError
+            raise RugaError(f"{path}: not readable MaterialX: {exc}") from None
+        ok, msg = doc.validate()
+        if not ok:
+            raise RugaError(f"{path}: MaterialX validation failed: {msg.strip()}")
+        report.append(f"valid: {path}")
+    mx.loadLibrary(mx.FilePath(os.path.join(lib, "ruga_defs.mtlx")), libs)
+    mx.loadLibrary(mx.FilePath(os.path.join(lib, "genosl", "ruga_genosl_impl.mtlx")), libs)
+    data = dict(data, shaders=network_order(data["shaders"]))
+    names = [s["name"] for s in data["shaders"]]
+    for n in names:
+        nd = libs.getNodeDef(f"ND_{n}")
+        if nd is None or nd.getImplementation("genosl") is None:
+            raise RugaError(f"ND_{n} has no genosl implementation after loading the library")
+    # a document using every node, layered like the beauty network (later shaders fed by earlier ones)
+    doc = mx.createDocument()
+    doc.importLibrary(libs)
+    nodes = []
+    rest = doc.addNode("geompropvalue", "rest_pose", "vector3")  # the standard binding of a named primvar
+    rest.setInputValue("geomprop", REST_PRIMVAR)
+    for n, info in zip(names, data["shaders"]):
+        nd = libs.getNodeDef(f"ND_{n}")
+        node = doc.addNodeInstance(nd, n)
+        if nd.getInput("Pref") is not None:
+            node.addInput("Pref", "vector3").setConnectedNode(rest)
+        if nodes:
+            prev, prev_info = nodes[-1]
+            prev_outputs = {p["name"] for p in prev_info["parameters"] if p["output"]}
+            for inp, out in layer_connections([i.getName() for i in nd.getActiveInputs()], prev_outputs):
+                node.addInput(inp, nd.getInput(inp).getType()).setConnectedNode(prev)
+                node.getInput(inp).setOutputString(out)
+        nodes.append((node, info))
+    ok, msg = doc.validate()
+    if not ok:
+        raise RugaError(f"a document using the Ruga nodes does not validate: {msg.strip()}")
+    report.append(f"valid: document instancing {', '.join(names)}")
+    gen = mx_gen_osl.OslShaderGenerator.create()
+    ctx = mx_gen_shader.GenContext(gen)
+    ctx.registerSourceCodeSearchPath(search)
+    ctx.registerSourceCodeSearchPath(mx.FilePath(os.path.join(lib, "genosl")))
+    ctx.registerSourceCodeSearchPath(mx.FilePath(INCLUDE_DIR))
+    ctx.getOptions().shaderInterfaceType = mx_gen_shader.ShaderInterfaceType.SHADER_INTERFACE_COMPLETE
+    genosl_include = None
+    for folder in search.asString().split(mx.PATH_LIST_SEPARATOR):
+        cand = os.path.join(folder, "libraries", "stdlib", "genosl", "include")
+        if os.path.isdir(cand):
+            genosl_include = cand
+    tmp_owner = None
+    if keep:
+        os.makedirs(keep, exist_ok=True)
+        work = keep
+    else:
+        tmp_owner = tempfile.TemporaryDirectory(prefix="ruga-mtlx-")
+        work = tmp_owner.name
+    try:
+        if genosl_include:  # a copy without '#pragma once' (see _no_pragma_once)
+            staged = os.path.join(work, "genosl_include")
+            os.makedirs(staged, exist_ok=True)
+            for f in os.listdir(genosl_include):
+                with open(os.path.join(genosl_include, f), encoding="utf-8") as fh:
+                    text = fh.read()
+                with open(os.path.join(staged, f), "w", encoding="utf-8") as fh:
+                    fh.write(_no_pragma_once(text))
+            genosl_include = staged
+        # one shader per node, all its outputs (the last node pulls the whole layered network)
+        for node, _info in nodes:
+            shader_name = f"mx_{node.getName()}"
+            try:
+                shader = gen.generate(shader_name, node, ctx)
+            except Exception as exc:
+                raise RugaError(f"MaterialX genosl failed for {node.getName()}: {exc}") from None
+            code = _no_pragma_once(shader.getSourceCode("pixel"))
+            osl = os.path.join(work, shader_name + ".osl")
+            with open(osl, "w", encoding="utf-8") as fh:
+                fh.write(code)
+            oso = os.path.join(work, shader_name + ".oso")
+            cmd = [os.path.join(REPO_ROOT, "tools", "ruga"), "oslc", "-I", INCLUDE_DIR,
+                   "-I", os.path.join(lib, "genosl"), "-o", oso, osl]
+            if genosl_include:
+                cmd[2:2] = ["-I", genosl_include]
+            proc = subprocess.run(cmd, capture_output=True, text=True,
+                                  env=dict(os.environ, RUGA_BUILD_DIR=build_dir()))
+            if proc.returncode != 0:
+                raise RugaError(f"generated {osl} does not compile: {proc.stderr.strip()}")
+            report.append(f"compiled: genosl shader for node {node.getName()} -> {os.path.basename(oso)}")
+    finally:
+        if tmp_owner is not None:
+            tmp_owner.cleanup()
+    return report
+
+
+def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    p.description = "Write MaterialX nodedefs with genosl implementations for the compiled shaders (and check them)."
+    p.add_argument("shaders", nargs="*", help="shader names or .oso paths (default: every shader built)")
+    p.add_argument("--out", default=None, help="output folder (default: <build>/materialx)")
+    p.add_argument("--check", action="store_true",
+                   help="validate the documents, generate OSL with MaterialX genosl and compile it")
+    p.add_argument("--keep", metavar="DIR", help="with --check: keep the generated OSL shaders in DIR")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..site.paths import available_shaders
+
+    shaders = args.shaders or available_shaders()
+    if not shaders:
+        raise RugaError("no shaders built yet: run 'cmake --build build'")
+    out = os.path.abspath(args.out or os.path.join(build_dir(), "materialx"))
+    data = load_interfaces(shaders)
+    if args.check:
+        _materialx(need_gen=True)  # fail early, before writing anything, when genosl is missing
+    for path in build_library(data, out):
+        print(f"wrote {path}")
+    if args.check:
+        for line in check_library(out, data, args.keep):
+            print(line)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m rugakit.emit.mtlx`` (what ``tools/ruga mtlx`` runs)."""
+    from ..contract.command import module_main
+
+    return module_main("mtlx", build_parser, run, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

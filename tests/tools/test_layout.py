@@ -27,7 +27,7 @@ REPO = Path(__file__).resolve().parents[2]
 PKG = REPO / "tools" / "rugakit"
 #: the wings, lowest first: a wing may import from the wings before it
 WINGS = ("site", "contract", "io", "reference", "render", "author", ("evaluate", "emit"), "show")
-TOP = {"__init__", "__main__", "cli"}  # the package's root: the command's entry point
+TOP = {"__init__", "__main__", "cli", "worker"}  # the package's root: the command and its kept process
 STANDALONE = {"contract.network": set(), "contract.wiring": {"contract.network"}}
 MAX_MODULE_LINES = 600
 MAX_FUNCTION_LINES = 80

@@ -4,37 +4,21 @@
 
 from __future__ import annotations
 
-import os
 import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from clihelp import REPO, ruga
+from clihelp import ruga
 from rugakit import cli
-
-TOOLS = os.path.join(REPO, "tools")
-# until tools/rugakit/cli.py lists the command, run the module the way cli.main would
-WRAPPER = ("import sys, argparse\n"
-           "from rugakit.show import microsheet as m\n"
-           "from rugakit.site.errors import RugaError\n"
-           "p = argparse.ArgumentParser(prog='ruga microsheet'); m.build_parser(p)\n"
-           "try:\n    sys.exit(m.run(p.parse_args(sys.argv[1:])))\n"
-           "except RugaError as e:\n    print(f'ruga microsheet: error: {e}', file=sys.stderr); sys.exit(e.exit_code)\n")
 
 
 def microsheet(*args: str) -> subprocess.CompletedProcess:
-    if "microsheet" in cli.COMMANDS:
-        return ruga("microsheet", *args)
-    env = dict(os.environ, PYTHONPATH=TOOLS)
-    return subprocess.run([sys.executable, "-c", WRAPPER, *args], capture_output=True, text=True, env=env)
+    return ruga("microsheet", *args)
 
 
 def test_registered_in_cli():
-    if "microsheet" not in cli.COMMANDS:
-        pytest.skip("tools/rugakit/cli.py does not list 'microsheet' yet")
-    assert cli.COMMANDS["microsheet"][0] == "microsheet"
+    assert cli.COMMANDS["microsheet"][0] == "show.microsheet"
 
 
 def test_sheet_grid_labels_and_progress(tmp_path):

@@ -5,7 +5,7 @@
 The plane (scenes/compress_sweep.usda) is 0.2 m in rest length over st in [0, 1]; frame k is shortened
 along x by COMPRESS_SWEEP[k - 1]. References: the film-on-foundation formulas and the phasor profile's length
 condition in rugakit.reference.folds (written from Chen & Hutchinson 2004 and the profile's series with SciPy, not from
-the shader), and measurements made here with NumPy (the envelope of the fold band: folds_ref.envelope_cv).
+the shader), and measurements made here with NumPy (the envelope of the fold band: reference.folds.envelope_cv).
 """
 
 from __future__ import annotations
@@ -85,7 +85,7 @@ def check_wavelength_is_the_materials(ctx):
 
 def check_amplitude_square_root_law(ctx):
     """The rms height against sqrt(eps/eps_cr - 1) (one-parameter least squares, R^2 >= 0.95), and against the
-    phasor profile's length condition at each frame's crease ratio (folds_ref.profile_fold_rms, SciPy) within 10 %
+    phasor profile's length condition at each frame's crease ratio (reference.folds.profile_fold_rms, SciPy) within 10 %
     (the field's vortex blend and the local wavelength's spread are the difference)."""
     rows = []
     for k, e in _frames(ECR):

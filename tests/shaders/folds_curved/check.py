@@ -42,7 +42,7 @@ def _polar(h, rho0, rho1, phi1=0.3, nr=720, nphi=600):
 
 
 def _half_lag(p, dx, axis):
-    """Lag (m) at which the autocorrelation of p along `axis` first falls below 1/2 (folds_ref)."""
+    """Lag (m) at which the autocorrelation of p along `axis` first falls below 1/2 (rugakit.reference.folds)."""
     return R.half_correlation_lag(p, dx, axis)
 
 

@@ -4,7 +4,7 @@
 
 References: the closed-form principal stretches of the affine planes (scenes.plane_analytic), the rings of
 bend_rings (the compression is radial about a point below the plane, scenes.bend_deform) with the
-film-on-foundation wavelength (folds_ref), and rugakit.reference.folds.facet_seams for the jumps at triangle edges.
+film-on-foundation wavelength (rugakit.reference.folds), and rugakit.reference.folds.facet_seams for the jumps at triangle edges.
 """
 
 from __future__ import annotations

@@ -36,8 +36,7 @@ def _setup(ctx):
               "map1_onset": 0.02, "map1_full": 0.1,
               "map2": maps["crows"], "map2_direction": "map", "map2_mask": regions, "map2_mask_channel": 0,
               "map2_onset": 0.02, "map2_full": 0.1}
-    for f in FRAMES:
-        ctx.bake(f"f{f}", "face", ["weight1", "weight2", "height", "bump_normal", "coverage"], [RES], params, frame=f)
+    ctx.bake_frames("f", "face", ["weight1", "weight2", "height", "bump_normal", "coverage"], FRAMES, [RES], params)
     probe = ctx.compile(os.path.join("..", "..", "tools", "data", "probe.osl"), "cycles")
     ctx.bake("rest", "face", ["pref_out"], [RES], shader=probe)
     ctx.logs["maps"] = "made"

@@ -35,8 +35,12 @@ from typing import Any
 
 import numpy as np
 
-from ..site.errors import RugaError
+from ..io.atomic import atomic_output
+from ..io.udim import udim_tiles
+from ..io.usdmesh import export_layer, overlay_layer, read_stage
 from ..reference.motions import smoothstep
+from ..reference.strain import rasterize_uv
+from ..site.errors import RugaError
 
 #: The region shapes, in eye widths W (the ICT head: W = 24 mm, so EYE_AX W = 25 mm).
 SHAPE = {"EYE_DX": 0.3, "EYE_AX": 1.05, "EYE_AZ": 0.75, "CHEEK_DX": 0.6, "CHEEK_DZ": -1.75, "CHEEK_AX": 1.35, "CHEEK_AZ": 1.15,
@@ -118,8 +122,6 @@ def region_masks(rest: np.ndarray, eye: dict[str, float], shape: dict[str, float
 def mask_texture(mesh: Any, masks: dict[str, np.ndarray], res: int, tile: int) -> np.ndarray:
     """(res, res, 3) float RGB of UDIM ``tile`` (row 0 at the top): R = region, G = region2, B = 1 - R - G,
     the vertex values interpolated linearly over the covering triangle (no triangle: 0, 0, 1)."""
-    from ..reference.strain import rasterize_uv
-
     tri_v, tri_st = mesh.triangles()
     du, dv = (tile - 1001) % 10, (tile - 1001) // 10
     st = np.asarray(mesh.st, dtype=np.float64)[tri_st] - [du, dv]
@@ -142,12 +144,10 @@ def mask_texture(mesh: Any, masks: dict[str, np.ndarray], res: int, tile: int) -
 
 def write_layer(path: str, face: str, prim: str, masks: dict[str, np.ndarray], record: dict[str, Any]) -> None:
     """A USD layer sublayering ``face`` (relative path) with ``over`` ``prim``'s float vertex primvars, atomically."""
-    from ..io.usdmesh import export_layer, overlay_layer
-
     layer = overlay_layer(path, face, "ruga:facemask", record,
                           "Painted skin regions for ruga_wrinkles (tools/ruga facemask): region = periorbital skin "
                           "(Region material), region2 = cheek (Region 2 material), the rest forehead skin")
-    from pxr import Sdf, Vt
+    from pxr import Sdf, Vt  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     spec = Sdf.CreatePrimInLayer(layer, prim)  # "over" specs down to the mesh, no stage opened (nothing loaded)
     for name in MASKS:
@@ -159,9 +159,7 @@ def write_layer(path: str, face: str, prim: str, masks: dict[str, np.ndarray], r
 
 def write_texture(path: str, rgb: np.ndarray) -> None:
     """An 8-bit RGB PNG, atomically."""
-    from PIL import Image
-
-    from ..io.atomic import atomic_output
+    from PIL import Image  # Pillow: only where an image is written
 
     with atomic_output(path) as tmp:
         Image.fromarray(np.round(np.clip(rgb, 0, 1) * 255).astype(np.uint8), "RGB").save(tmp)
@@ -178,9 +176,6 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..io.udim import udim_tiles
-    from ..io.usdmesh import read_stage
-
     if not args.output and not args.texture:
         raise RugaError("nothing to write: give -o LAYER.usda and/or --texture PATTERN.<UDIM>.png")
     if args.texture and "<UDIM>" not in args.texture:

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..io.usdmesh import MeshData
 from ..reference.motions import CYL_LENGTH, CYL_RADIUS, SPHERE_RADIUS
+from ..site.bpyenv import ensure_bpy_site
 
 
 FPS = 24.0
@@ -225,10 +226,8 @@ def _camera_placement(scene: Scene) -> tuple[np.ndarray, tuple[float, float, flo
 
 def scene_text(scene: Scene) -> str:
     """The scene as text USD (deterministic)."""
-    from ..site.bpyenv import ensure_bpy_site
-
     ensure_bpy_site()
-    from pxr import Gf, Sdf, Usd, UsdGeom, Vt
+    from pxr import Gf, Sdf, Usd, UsdGeom, Vt  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     stage = Usd.Stage.CreateInMemory()
     layer = stage.GetRootLayer()
@@ -319,7 +318,7 @@ def look_at_matrix(eye: tuple[float, float, float], target: tuple[float, float, 
 def _write_views(stage: Any, views: tuple[View, ...]) -> None:
     """Each view as a UsdGeomCamera ``/World/Cameras/<name>``: its look-at transform, its lens on the 36 mm
     back (tenths of a scene unit), its frame in customData ``ruga:frame`` and its doc."""
-    from pxr import Gf, UsdGeom
+    from pxr import Gf, UsdGeom  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     if not views:
         return

@@ -32,6 +32,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..contract.command import module_main
 from ..io.atomic import atomic_output
 from ..reference.motions import (ANIM_FRAMES, BEND_SIDE, COMPRESS_SWEEP, PLANE_MAPS, PLANE_SIDE, SWEEP_SIDE,
                                  bend_deform, elbow_deform, plane_analytic, sphere_scale, twist_deform)
@@ -324,8 +325,6 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m rugakit.author.scenes`` (what ``tools/ruga scenes`` runs)."""
-    from ..contract.command import module_main
-
     return module_main("scenes", build_parser, run, argv)
 
 

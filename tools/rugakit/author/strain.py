@@ -38,8 +38,10 @@ from typing import Any
 
 import numpy as np
 
+# STRAIN_*: ruga_wrinkles' parameters of those names (binding.h)
+from ..io.usdmesh import (STRAIN_CURVATURE, STRAIN_PRIMVARS, export_layer, overlay_layer, pxr_modules,
+                          read_stage)
 from ..site.errors import RugaError
-from ..io.usdmesh import STRAIN_CURVATURE, STRAIN_PRIMVARS  # ruga_wrinkles' parameters of those names (binding.h)
 
 #: A rest triangle whose area is below this fraction of the mesh's mean is skipped (no defined strain).
 MIN_AREA_FRACTION = 1e-9
@@ -183,9 +185,7 @@ def mesh_strain(md: Any) -> dict[str, np.ndarray]:
 
 def _sample_times(path: str) -> dict[str, list[float | None]]:
     """Each mesh prim's time samples of points ([None]: not animated, the default value)."""
-    from ..io.usdmesh import _pxr
-
-    Usd, UsdGeom, _ = _pxr()
+    Usd, UsdGeom, _ = pxr_modules()
     stage = Usd.Stage.Open(path)
     if stage is None:
         raise RugaError(f"{path}: USD could not open the file")
@@ -201,12 +201,10 @@ def write_layer(path: str, scene: str, strains: dict[str, list[tuple[float | Non
                 record: dict[str, Any]) -> None:
     """A USD layer sublayering ``scene`` (relative path) with ``over`` specs carrying each mesh's strain
     primvars (name -> (N,3) values; vector3f[], vertex) per time sample, written atomically."""
-    from ..io.usdmesh import export_layer, overlay_layer
-
     layer = overlay_layer(path, scene, "ruga:strain", record,
                           "Per-vertex Green-Lagrange strain for ruga_wrinkles (tools/ruga strain): E = (F^T F - I)/2 in "
                           "the rest pose's object space, diag (xx, yy, zz), offdiag (xy, xz, yz); curvature kappa d")
-    from pxr import Sdf, Vt
+    from pxr import Sdf, Vt  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     for prim, samples in strains.items():
         spec = Sdf.CreatePrimInLayer(layer, prim)
@@ -235,8 +233,6 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..io.usdmesh import read_stage
-
     if os.path.abspath(args.output) == os.path.abspath(args.scene):
         raise RugaError(f"-o {args.output}: the layer sublayers the scene; write it to another file")
     if not os.path.isfile(args.scene):

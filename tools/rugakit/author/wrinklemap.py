@@ -22,12 +22,14 @@ from typing import Any
 
 import numpy as np
 
-from ..render.bake import (add_common_arguments, add_res_argument, check_output_dir, parse_res, parse_udim, prepare,
-                   tile_path)
-from .b2r import make_moments
-from ..site.errors import RugaError
 from ..io.exr import write_exr
+from ..render.bake import (add_common_arguments, add_res_argument, check_output_dir, parse_res, parse_udim, prepare,
+                           tile_path)
+from ..render.harness import Session
+from ..site.bpyenv import ensure_bpy_site
+from ..site.errors import RugaError
 from ..site.paths import UDIM_TOKEN
+from .b2r import make_moments
 
 def dominant_angle(height: np.ndarray, covered: np.ndarray) -> float:
     """The dominant gradient direction of a baked height (rows: v down the image) in degrees in UV space from +s
@@ -44,10 +46,8 @@ def dominant_angle(height: np.ndarray, covered: np.ndarray) -> float:
 def mask_at(path: str, channel: int, w: int, h: int) -> np.ndarray:
     """A mask texture's channel at a bake's pixel centres (nearest texel; both span the tile's UV square with
     row 0 at v = 1), as booleans (above 0.5)."""
-    from ..site.bpyenv import ensure_bpy_site
-
     ensure_bpy_site()
-    import OpenImageIO as oiio
+    import OpenImageIO as oiio  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     buf = oiio.ImageBuf(path)
     if buf.has_error or buf.spec().nchannels == 0:
@@ -76,8 +76,6 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..render.harness import Session
-
     w, h = parse_res(args.res)
     if args.frame is None:
         raise RugaError("--frame: name the peak frame to bake the folds of (a map of the rest pose is flat)")

@@ -30,8 +30,11 @@ import subprocess
 import sys
 from typing import Any
 
+from ..site.bpyenv import ensure_bpy_site
 from ..site.errors import RugaError
+from ..site.fdio import captured_fds
 from ..site.paths import resolve_shader
+from ..site.toolchain import find_tool
 
 
 def _value(v: Any) -> Any:
@@ -68,17 +71,12 @@ def query(shader: str, prefer_oslinfo: bool = False) -> dict[str, Any]:
     callers, the harness and the generators, keep to oslquery; ``ruga info`` prefers oslinfo)."""
     path = resolve_shader(shader)
     if prefer_oslinfo:
-        from ..site.toolchain import find_tool
-
         oslinfo = find_tool("oslinfo")
         if oslinfo is not None:
             return query_oslinfo(path, oslinfo)
-    from ..site.bpyenv import ensure_bpy_site
 
     ensure_bpy_site()
-    import oslquery
-
-    from ..site.fdio import captured_fds
+    import oslquery  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     q = oslquery.OSLQuery()
     with captured_fds() as printed:

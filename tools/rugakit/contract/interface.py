@@ -28,8 +28,6 @@ class ShaderInterface:
 
     @classmethod
     def load(cls, shader: str) -> "ShaderInterface":
-        from .info import query
-
         info = query(shader)
         iface = cls(info["name"], info["path"])
         for p in info["parameters"]:

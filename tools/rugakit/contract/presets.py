@@ -9,7 +9,8 @@ import os
 from typing import Any
 
 from ..site.errors import RugaError
-from ..site.paths import REPO_ROOT, SHADER_SOURCE_DIR
+from ..site.paths import REPO_ROOT, SHADER_SOURCE_DIR, available_shaders
+from .interface import ShaderInterface
 
 PRESETS_FILE = os.path.join(SHADER_SOURCE_DIR, "presets.json")
 #: each preset's thumbnail, drawn by ``ruga demo`` (presets/<name>.png) and published here
@@ -74,6 +75,14 @@ def preset_values(iface: Any, preset: str, path: str = PRESETS_FILE) -> dict[str
     return {k: iface.coerce(k, v) for k, v in preset_params(iface.name, preset, path).items()}
 
 
+def region_values(iface: Any, prefix: str, preset: str, path: str = PRESETS_FILE) -> dict[str, Any]:
+    """A painted region wearing a preset's material: every input ``<prefix><key>`` of the shader ``iface``
+    (``region_`` or ``region2_``: the Region and Region 2 parameter blocks) set from the preset's ``<key>``."""
+    own = preset_values(iface, preset, path)
+    return {name: iface.coerce(name, own[name[len(prefix):]]) for name in iface.inputs
+            if name.startswith(prefix) and name[len(prefix):] in own}
+
+
 def _first_sentence(text: str) -> str:
     """The description's first sentence (up to the first '. ' or ': '), for the one-line listing."""
     for sep in (". ", ": "):
@@ -123,9 +132,6 @@ def build_parser(p: Any) -> Any:
 
 
 def run(args: Any) -> int:
-    from .interface import ShaderInterface
-    from ..site.paths import available_shaders
-
     presets = load_presets()
     if args.name and args.name not in presets:
         raise RugaError(f"unknown preset '{args.name}' (presets: {', '.join(sorted(presets))})")

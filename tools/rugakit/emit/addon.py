@@ -14,6 +14,7 @@ Blender's own extension validator (``bl_pkg/cli/blender_ext.py validate``) unles
 from __future__ import annotations
 
 import argparse
+import glob
 import json
 import os
 import re
@@ -21,11 +22,15 @@ import subprocess
 import sys
 import zipfile
 
-from ..site.errors import RugaError
-from ..site.paths import REPO_ROOT, SHADER_SOURCE_DIR, available_shaders, build_dir, resolve_shader
+from .. import __version__
+from ..contract.command import module_main
 from ..contract.info import query
 from ..contract.network import network_order
 from ..contract.presets import load_presets
+from ..io.atomic import atomic_output
+from ..site.bpyenv import bpy_package_dir
+from ..site.errors import RugaError
+from ..site.paths import REPO_ROOT, SHADER_SOURCE_DIR, available_shaders, build_dir, resolve_shader
 
 ADDON_SOURCE = os.path.join(REPO_ROOT, "addon", "ruga_blender")
 #: shared with rugakit (the harness): packed as the add-on module ``wiring.py``
@@ -54,10 +59,6 @@ def _manifest_version(path: str) -> str:
 
 
 def validator() -> str:
-    from ..site.bpyenv import bpy_package_dir
-
-    import glob
-
     hits = glob.glob(os.path.join(bpy_package_dir(), "*", "scripts", "addons_core", "bl_pkg", "cli", "blender_ext.py"))
     if not hits:
         raise RugaError("Blender's extension validator (bl_pkg/cli/blender_ext.py) is not in this bpy")
@@ -74,9 +75,6 @@ def validate(zip_path: str) -> str:
 
 def build_zip(out: str, shaders: list[str], presets: str) -> list[str]:
     """Write the add-on zip; returns the archive's entries."""
-    from .. import __version__
-    from ..io.atomic import atomic_output
-
     manifest = os.path.join(ADDON_SOURCE, "blender_manifest.toml")
     if not os.path.isfile(manifest):
         raise RugaError(f"{manifest}: missing")
@@ -137,8 +135,6 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m rugakit.emit.addon`` (what ``tools/ruga addon`` runs)."""
-    from ..contract.command import module_main
-
     return module_main("addon", build_parser, run, argv)
 
 

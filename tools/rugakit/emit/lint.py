@@ -43,8 +43,10 @@ import sys
 from dataclasses import asdict, dataclass, field
 from typing import Any, Callable
 
+from ..contract.command import module_main
 from ..contract.info import query
 from ..site.errors import RugaError
+from ..site.paths import available_shaders
 
 #: rule id -> (severity, source tag, one-line statement)
 RULES: dict[str, tuple[str, str, str]] = {
@@ -390,8 +392,6 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..site.paths import available_shaders
-
     if args.rules:
         for rid, (sev, src, text) in RULES.items():
             print(f"{rid:18s} {sev:8s} [{src}] {text}")
@@ -418,8 +418,6 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m rugakit.emit.lint`` (what ``tools/ruga lint`` runs)."""
-    from ..contract.command import module_main
-
     return module_main("lint", build_parser, run, argv)
 
 

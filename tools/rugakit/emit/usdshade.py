@@ -44,13 +44,17 @@ import os
 import re
 import subprocess
 import sys
+import tempfile
 from typing import Any
 
-from ..site.bpyenv import bpy_site_packages
-from ..site.errors import RugaError
+from ..contract.command import module_main
 from ..contract.info import query
 from ..contract.network import layer_connections, network_order
-from ..site.paths import SCENES_DIR, shader_build_dir
+from ..contract.presets import load_presets
+from ..site.bpyenv import bpy_site_packages, ensure_bpy_site
+from ..site.errors import RugaError
+from ..site.paths import SCENES_DIR, available_shaders, build_dir, shader_build_dir
+from .lint import parse_oso
 
 MATERIALS_DIR = os.path.join(SCENES_DIR, "materials")
 #: preset material key -> (PxrSurface input, Sdf type name); keys of contract.network.MATERIAL_SOCKETS
@@ -78,8 +82,6 @@ SDR_PAGE_SEPARATOR = ":"
 def primvars_read(info: dict[str, Any]) -> list[str]:
     """The primvars a compiled shader reads: its ``lockgeom = 0`` inputs (bound by name), then every constant
     name it passes to ``getattribute`` (op stream of the .oso), renderer attributes (``a:b``) excluded."""
-    from .lint import parse_oso
-
     names = [p["name"] for p in info["parameters"] if not p["output"] and p["metadata"].get("lockgeom", 1) == 0]
     oso = parse_oso(info["path"])
     # string values a symbol can hold: constants, then what assign/aref copy from them (a name from a constant
@@ -97,16 +99,14 @@ def primvars_read(info: dict[str, Any]) -> list[str]:
 
 
 def _pxr() -> Any:
-    from ..site.bpyenv import ensure_bpy_site
-
     ensure_bpy_site()
-    import pxr
+    import pxr  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     return pxr
 
 
 def sdf_type(osl_type: str) -> Any:
-    from pxr import Sdf
+    from pxr import Sdf  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     name = _SDF.get(osl_type)
     if name is None:
@@ -115,7 +115,7 @@ def sdf_type(osl_type: str) -> Any:
 
 
 def _usd_value(osl_type: str, v: Any) -> Any:
-    from pxr import Gf
+    from pxr import Gf  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     if osl_type in ("color", "point", "vector", "normal", "color3f", "normal3f"):
         vals = list(v) if isinstance(v, (list, tuple)) else [v] * 3
@@ -129,9 +129,7 @@ def _usd_value(osl_type: str, v: Any) -> Any:
 
 def _new_stage(path: str, doc: str, up: str = "Z") -> Any:
     """A new stage whose root layer sits beside ``path`` (so relative asset paths resolve while authoring)."""
-    import tempfile
-
-    from pxr import Usd, UsdGeom
+    from pxr import Usd, UsdGeom  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".usda",
                                dir=os.path.dirname(os.path.abspath(path)))
@@ -164,7 +162,7 @@ def write_definition(info: dict[str, Any], path: str, oso: str) -> str:
     (``PXR_SDR_FS_PLUGIN_SEARCH_PATHS``, extension ``usda``) turns into the Sdr node ``<id>``, parsed by UsdShade's
     shader-definition parser. Both source assets (``info:sourceAsset``, which that discovery reads, and
     ``info:osl:sourceAsset``) point at ``oso`` relative to the layer, so a copied tree keeps resolving."""
-    from pxr import Sdf, UsdShade
+    from pxr import Sdf, UsdShade  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     name = info["name"]
     stage = _new_stage(path, f"Ruga shader definition of {name} (UsdShade shaderDefs format), generated from the "
@@ -191,7 +189,7 @@ def write_definition(info: dict[str, Any], path: str, oso: str) -> str:
 
 def _define_port(sh: Any, p: dict[str, Any]) -> None:
     """An input or output of a definition: its Sdf type, default, doc and sdrMetadata."""
-    from pxr import UsdShade
+    from pxr import UsdShade  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     t = sdf_type(p["type"])
     port = sh.CreateOutput(p["name"], t) if p["output"] else sh.CreateInput(p["name"], t)
@@ -217,7 +215,7 @@ def write_material(preset: str, spec: dict[str, Any], infos: list[dict[str, Any]
     """The preset's Material: the Ruga layers by ``info:id`` with the preset's values, linked as the beauty
     network is, and a ``UsdPreviewSurface`` on ``outputs:surface`` (a viewer fallback, without wrinkles). Only
     nodes stock USD defines (with Ruga's definitions discovered), so a stock usdchecker passes it."""
-    from pxr import Sdf, UsdShade
+    from pxr import Sdf, UsdShade  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     mname = f"ruga_{preset}"
     material_block = dict(spec.get("material") or {})
@@ -263,7 +261,7 @@ def write_prman_layer(preset: str, spec: dict[str, Any], last: dict[str, Any], m
     ``roughness`` -> specularRoughness, ``anisotropy`` -> specularAnisotropy, ``aniso_direction`` ->
     specularAnisotropyDirection (docs/b2r.md). PxrSurface is defined by RenderMan's plugins (hdPrman), so
     this layer passes a usdchecker only where they are installed."""
-    from pxr import Sdf, UsdShade
+    from pxr import Sdf, UsdShade  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     mname = f"ruga_{preset}"
     material_block = dict(spec.get("material") or {})
@@ -295,6 +293,7 @@ def write_prman_layer(preset: str, spec: dict[str, Any], last: dict[str, Any], m
 
 def write_binding_example(material_file: str, scene: str, path: str) -> str:
     """``scene`` (a USD file in scenes/) with the material referenced under /World/Looks and bound to its meshes."""
+    # bpy's own library: on the path once site.bpyenv puts bpy's site first
     from pxr import Sdf, Usd, UsdGeom, UsdShade
 
     src = Usd.Stage.Open(scene)
@@ -336,7 +335,6 @@ def generate_definitions(defs_dir: str, shaders: list[str]) -> list[str]:
 def generate(out_dir: str, shaders: list[str]) -> list[str]:
     """The preset materials, their RenderMan layers and the bound elbow into ``out_dir``."""
     _pxr()
-    from ..contract.presets import load_presets
 
     infos = _infos(shaders)
     os.makedirs(out_dir, exist_ok=True)
@@ -451,8 +449,6 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..site.paths import available_shaders, build_dir
-
     shaders = args.shaders or available_shaders()
     if not shaders:
         raise RugaError("no shaders built yet: run 'cmake --build build'")
@@ -482,8 +478,6 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m rugakit.emit.usdshade`` (what ``tools/ruga usdshade`` runs)."""
-    from ..contract.command import module_main
-
     return module_main("usdshade", build_parser, run, argv)
 
 

@@ -30,7 +30,10 @@ from typing import Any
 
 import numpy as np
 
+from ..io.sheet import save_image
 from ..site.errors import RugaError
+from . import control
+from .texstats import display, load_grey, write_json
 
 DEFAULT_LEVELS = (0.25, 0.5, 0.75)
 GABOR_ORIENTATIONS = 12
@@ -48,7 +51,7 @@ MIN_RESOLVED_SPACING = 8.0
 
 def adaptive_masks(x: np.ndarray, levels: tuple[float, ...], block: int) -> list[np.ndarray]:
     """Binary masks x > local mean (Gaussian window of ``block`` px, skimage.filters.threshold_local) + level."""
-    from skimage.filters import threshold_local
+    from skimage.filters import threshold_local  # an evaluation dependency (requirements/eval.txt)
 
     t = threshold_local(x, block_size=block, method="gaussian", offset=0.0, mode="reflect")
     return [x > t + lv for lv in levels]
@@ -56,7 +59,7 @@ def adaptive_masks(x: np.ndarray, levels: tuple[float, ...], block: int) -> list
 
 def features(mask: np.ndarray, min_area: int, max_area: int) -> np.ndarray:
     """(N, 2) centroids (row, col) of the connected components with min_area <= area <= max_area."""
-    from skimage.measure import label, regionprops
+    from skimage.measure import label, regionprops  # an evaluation dependency (requirements/eval.txt)
 
     lab = label(mask, connectivity=1)
     cents = [r.centroid for r in regionprops(lab) if min_area <= r.area <= max_area]
@@ -65,7 +68,7 @@ def features(mask: np.ndarray, min_area: int, max_area: int) -> np.ndarray:
 
 def triangulation(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Delaunay edges (E, 2) of the points without hull edges and edges longer than 3x the median; lengths."""
-    from scipy.spatial import Delaunay
+    from scipy.spatial import Delaunay  # an evaluation dependency (requirements/eval.txt)
 
     if len(points) < 4:
         return np.zeros((0, 2), np.int64), np.zeros(0)
@@ -84,8 +87,8 @@ def gabor_bank(x: np.ndarray) -> np.ndarray:
 
     Each kernel has unit gain at its own frequency, so for a broadband texture the energy is the variance in
     a one-octave band: its maximum is the band that carries most of the texture."""
-    from scipy.signal import fftconvolve
-    from skimage.filters import gabor_kernel
+    from scipy.signal import fftconvolve  # an evaluation dependency (requirements/eval.txt)
+    from skimage.filters import gabor_kernel  # an evaluation dependency (requirements/eval.txt)
 
     e = np.zeros((len(GABOR_FREQUENCIES), GABOR_ORIENTATIONS))
     for i, f in enumerate(GABOR_FREQUENCIES):
@@ -101,7 +104,7 @@ def gabor_bank(x: np.ndarray) -> np.ndarray:
 def analyse(img: np.ndarray, texel: float, prep: Any, levels: tuple[float, ...] = DEFAULT_LEVELS,
             block: int = 15, min_area: int = 3, name: str = "exemplar") -> dict[str, Any]:
     """Every stage's result (JSON-able, plus ``_stages`` arrays for the figure)."""
-    from scipy.spatial import cKDTree
+    from scipy.spatial import cKDTree  # an evaluation dependency (requirements/eval.txt)
 
     if block < 3 or block % 2 == 0:
         raise RugaError(f"--block {block}: expected an odd size >= 3")
@@ -174,10 +177,7 @@ def analyse(img: np.ndarray, texel: float, prep: Any, levels: tuple[float, ...] 
 
 def figure(result: dict[str, Any], path: str, tile: int = 256) -> None:
     """One panel per stage: band, tone-level masks, centroids + Delaunay, spacing histogram, Gabor energy."""
-    from PIL import Image, ImageDraw, ImageFont
-
-    from ..io.sheet import save_image
-    from .texstats import display
+    from PIL import Image, ImageDraw, ImageFont  # Pillow: only where an image is written
 
     st = result["_stages"]
     font = ImageFont.load_default(size=13)
@@ -262,8 +262,6 @@ def format_result(result: dict[str, Any]) -> str:
 
 
 def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    from . import control
-
     p.description = __doc__.splitlines()[0].split(": ", 1)[1]
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.epilog = "\n".join(__doc__.splitlines()[2:])
@@ -281,9 +279,6 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from . import control
-    from .texstats import load_grey, write_json
-
     if args.texel_size <= 0:
         raise RugaError(f"--texel-size {args.texel_size}: expected metres per pixel > 0")
     try:

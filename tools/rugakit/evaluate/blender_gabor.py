@@ -45,8 +45,11 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..render.harness import Session
 from ..contract.interface import ShaderInterface
+from ..io.usdmesh import read_stage
+from ..reference.folds import phasor_profile
+from ..render.harness import Session
+from ..site.paths import resolve_scene
 
 #: The Gabor Texture outputs, by the names of the arrays bake_gabor returns.
 OUTPUTS = {"value": "Value", "phase": "Phase", "intensity": "Intensity"}
@@ -125,10 +128,6 @@ def bake_gabor(scene: str = "compress_sweep", frame: float = 8, res: int = 512, 
       math nodes): -sum_{n=1..4} ratio^(n-1) cos(n phase) / sqrt(0.5 sum ratio^(2n-2)), unit rms;
     - ``coverage``: 1 inside a UV chart, 0 outside (the other arrays are 0 there; profile too).
     """
-    from ..reference.folds import phasor_profile
-    from ..site.paths import resolve_scene
-    from ..io.usdmesh import read_stage
-
     if res < 1:
         raise ValueError(f"res {res}: expected a positive resolution")
     if not frequency > 0 or not kernel_frequency > 0:

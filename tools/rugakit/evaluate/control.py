@@ -28,6 +28,7 @@ import numpy as np
 
 from ..site.errors import RugaError
 from ..site.paths import DATA_DIR, REPO_ROOT
+from .texstats import METRICS, Prep, features_of, load_grey, select_metrics, write_json
 
 DEFAULT_DIR = DATA_DIR
 #: (texture, file in DEFAULT_DIR)
@@ -93,8 +94,6 @@ def load_exemplar(path: str, negate: bool = False) -> np.ndarray:
     compared statistics (LBP's sign comparisons, SWD's value distributions) are not polarity-blind, so a map of
     the other polarity would be judged partly on its sign. The one place a tool turns an image into an exemplar
     height (the control group, ``ruga fit``'s references and baselines)."""
-    from .texstats import load_grey
-
     grey = load_grey(path)
     return 1.0 - grey if negate else grey
 
@@ -104,8 +103,6 @@ def run_control(files: list[tuple[str, str]], crop: int = DEFAULT_CROP, prep: An
                 progress: bool = False, negate: Iterable[str] = ()) -> dict[str, Any]:
     """The control-group report (a JSON-able dict): per metric accuracy, trusted flag and distance scales.
     ``negate``: the files read as ``1 - grey`` (:func:`load_exemplar`)."""
-    from .texstats import METRICS, Prep, features_of
-
     prep = prep or Prep()
     metrics = metrics or list(METRICS.values())
     negated = {os.path.abspath(p) for p in negate}
@@ -235,8 +232,6 @@ def add_prep_arguments(p: argparse.ArgumentParser, metrics: bool = True) -> None
 
 
 def prep_from(args: argparse.Namespace) -> Any:
-    from .texstats import Prep
-
     if args.highpass < 0:
         raise RugaError(f"--highpass {args.highpass}: expected >= 0")
     if args.scale < 1:
@@ -246,8 +241,6 @@ def prep_from(args: argparse.Namespace) -> Any:
 
 def report_from(args: argparse.Namespace, files: list[str] | None = None) -> dict[str, Any]:
     """Run the control group as the options say."""
-    from .texstats import select_metrics
-
     if args.crop < 16:
         raise RugaError(f"--crop {args.crop}: expected at least 16 px")
     if not 0.0 <= args.threshold <= 1.0:
@@ -269,8 +262,6 @@ def run(args: argparse.Namespace) -> int:
     report = report_from(args, args.files)
     print(format_report(report))
     if args.json_out:
-        from .texstats import write_json
-
         write_json(args.json_out, report)
         print(args.json_out, file=sys.stderr)
     return 0

@@ -28,6 +28,7 @@ best parameters are written as a presets.json entry (``-o``). Example::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import time
 from typing import Any
@@ -36,10 +37,12 @@ import numpy as np
 
 from ..site.errors import RugaError
 from ..site.progress import note, track
+from . import control
 from .fit_objective import DEFAULT_WORST_WEIGHT, exemplar_losses, normalised
 from .fit_results import choose_placement, format_tables, preset_entry, score_baselines
 from .fit_setup import DEFAULT_OUTPUT, DEFAULT_SEARCH, DEFAULT_SHADER, DEFAULT_TEXEL, FitSetup, parse_seeds, setup
 from .fit_workers import Log, Pool, evaluate_task
+from .texstats import write_json
 
 
 def _progress(msg: str) -> None:
@@ -241,8 +244,6 @@ def leave_one_out(fs: FitSetup, generations: int, popsize: int | None, sigma0: f
     fold already baked is reused; its loss is recomputed for the fold's training set). The held-out exemplar's
     values never enter the fold's objective (nor its finalists' choice).
     """
-    import dataclasses
-
     folds = []
     for held, _ in fs.exemplars:
         fold = dataclasses.replace(fs, train=[n for n in fs.train if n != held])
@@ -261,8 +262,6 @@ def leave_one_out(fs: FitSetup, generations: int, popsize: int | None, sigma0: f
 
 # ------------------------------------------------------------------------------------------------- CLI
 def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    from . import control
-
     p.description = __doc__.splitlines()[0].split(": ", 1)[1]
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.epilog = "\n".join(__doc__.splitlines()[2:])
@@ -353,8 +352,6 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _fit_and_report(args: argparse.Namespace, fs: FitSetup) -> int:
-    from .texstats import write_json
-
     log = Log(args.log)
     if log.skipped:
         _progress(f"note: {log.skipped} unreadable line(s) in {args.log} ignored")
@@ -365,7 +362,7 @@ def _fit_and_report(args: argparse.Namespace, fs: FitSetup) -> int:
               f"{fs.config['texel'] * 1e3:g} mm")
     t0 = time.perf_counter()
     if args.scheduler:  # distributed is imported only for a cluster fit: a local one does not pay for it
-        from ..render.cluster import DaskPool
+        from ..render.cluster import DaskPool  # Dask: only with --scheduler
 
         pool: Any = DaskPool(args.scheduler)
     else:

@@ -14,6 +14,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from ..site.errors import RugaError
+from .texstats import METRICS
 
 
 DEFAULT_WORST_WEIGHT = 0.5  # objective = (1 - w) mean + w worst over the exemplars
@@ -123,8 +124,6 @@ def control_scales(report: dict[str, Any], names: list[str] | None = None) -> di
 def normalised(values: dict[str, float], scales: dict[str, tuple[float, float]]) -> dict[str, float]:
     """Each metric as (d - d_same) / (d_other - d_same): 0 like another crop of the exemplar, 1 like another
     texture (d: the dissimilarity, distance from the perfect score)."""
-    from .texstats import METRICS
-
     out = {}
     for n, (same, other) in scales.items():
         d = METRICS[n].dissimilarity(values[n])

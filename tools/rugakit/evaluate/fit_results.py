@@ -88,7 +88,7 @@ def baseline_images(res: int, texel: float, seed: int = 7) -> list[tuple[str, st
             amp = np.where(f >= f0, (np.maximum(f, 1e-12) / f0) ** (-beta / 2), (f / f0) ** 2)
             img = np.real(np.fft.ifft2(white * amp))
             out.append(("fbm", f"base {size_mm:g} mm, gain {gain:g}", img))
-    from scipy.spatial import cKDTree
+    from scipy.spatial import cKDTree  # an evaluation dependency (requirements/eval.txt)
 
     side = res * texel
     yy, xx = (np.mgrid[0:res, 0:res] + 0.5) * texel
@@ -102,7 +102,7 @@ def baseline_images(res: int, texel: float, seed: int = 7) -> list[tuple[str, st
         f1 = f1.reshape(res, res)
         out.append(("voronoi_f1", f"cells {size_mm:g} mm", f1))
         out.append(("voronoi_f1", f"cells {size_mm:g} mm, inverted", -f1))
-    from scipy.signal import fftconvolve
+    from scipy.signal import fftconvolve  # an evaluation dependency (requirements/eval.txt)
 
     for wave_mm in (0.3, 0.6, 1.2, 2.4):
         F0 = 1.0 / (wave_mm * 1e-3)

@@ -7,18 +7,26 @@ the shader snapshot, the starting preset, the search space, the control group's 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
+import shutil
 import sys
+import tempfile
 from dataclasses import dataclass
 from typing import Any, Iterable
 
 import numpy as np
 
+from ..contract.interface import ShaderInterface
+from ..contract.presets import load_presets
 from ..site.errors import RugaError
+from . import control
+from .control import named_paths
 from .fit_objective import (DEFAULT_WORST_WEIGHT, Dim, control_scales, exemplar_losses, parse_bounds, search_space,
                             set_loss)
 from .fit_workers import digest, file_digest
+from .texstats import Capture, blockiness, load_grey, select_metrics
 
 
 DEFAULT_SHADER = "ruga_microstructure"
@@ -67,8 +75,6 @@ class FitSetup:
 
     def with_seeds(self, seeds: list[int | None]) -> "FitSetup":
         """The same fit evaluated on other pattern seeds (its log keys differ: the seeds are in the configuration)."""
-        import dataclasses
-
         return dataclasses.replace(self, config={**self.config, "pattern_seeds": list(seeds)})
 
     @property
@@ -80,8 +86,6 @@ class FitSetup:
 
     def close(self) -> None:
         """Remove the shader snapshot."""
-        import shutil
-
         shutil.rmtree(os.path.dirname(self.shader), ignore_errors=True)
 
 
@@ -104,9 +108,6 @@ def control_report(args: argparse.Namespace, exemplars: list[tuple[str, str]], i
     """The control group's report the fit trusts its metrics by: ``--trusted``'s, or one run now on crops the
     size of the candidates, the exemplars joining the control set as one texture (``--texture``) when they are not
     already in it, so the control group judges the metrics over the whole set."""
-    from . import control
-    from .texstats import select_metrics
-
     if args.trusted:
         return control.read_report(args.trusted)
     crop = min(args.res, min(min(img.shape) for img in imgs) // 2)
@@ -120,11 +121,6 @@ def control_report(args: argparse.Namespace, exemplars: list[tuple[str, str]], i
 def setup(args: argparse.Namespace) -> FitSetup:
     """The fit ``ruga fit``'s options describe, resolved and checked (the exemplars first: a bad file fails before
     any work), with a private snapshot of the compiled shader for the workers."""
-    from . import control
-    from ..contract.interface import ShaderInterface
-    from ..contract.presets import load_presets
-    from .texstats import load_grey, select_metrics
-
     exemplars = exemplar_names(args.exemplars)
     imgs = [load_grey(path) for _, path in exemplars]  # check the exemplars first: a bad file fails before any work
     negate = sorted({n.strip() for item in args.negate for n in item.split(",") if n.strip()})
@@ -161,8 +157,6 @@ def setup(args: argparse.Namespace) -> FitSetup:
         raise RugaError("the control group trusts none of the metrics: nothing to fit against")
     workers = max(1, args.workers or os.cpu_count() or 1)
     # the workers bake a private copy of the compiled shader: a rebuild during the fit cannot mix two binaries
-    import shutil
-    import tempfile
 
     snapshot = os.path.join(tempfile.mkdtemp(prefix="ruga-fit-"), os.path.basename(iface.path))
     shutil.copyfile(iface.path, snapshot)
@@ -187,8 +181,6 @@ def setup(args: argparse.Namespace) -> FitSetup:
 def warn_uncaptured_blocks(exemplars: list[tuple[str, str]], imgs: list[np.ndarray],
                            capture: dict[str, Any]) -> None:
     """A warning (stderr, after every check has passed) for each exemplar that shows JPEG blocks and no capture."""
-    from .texstats import blockiness
-
     for (name, path), img in zip(exemplars, imgs):
         b = blockiness(img)
         if b > BLOCKY and name not in capture:
@@ -200,8 +192,6 @@ def warn_uncaptured_blocks(exemplars: list[tuple[str, str]], imgs: list[np.ndarr
 def parse_captures(items: list[str], names: list[str], highpass: float) -> dict[str, dict[str, Any]]:
     """``--capture [NAME[,NAME]=]SPEC`` items -> {exemplar: Capture fields}; without names a SPEC applies to every
     exemplar, a later item overrides an earlier one (``--capture jpeg:90 --capture leather=none``)."""
-    from .texstats import Capture
-
     out: dict[str, dict[str, Any]] = {}
     for item in items:
         who, sep, spec = item.rpartition("=")
@@ -243,9 +233,6 @@ def control_files(exemplars: list[str], texture: str, crop: int) -> list[tuple[s
     """The control set a fit uses: the default set, with each exemplar not already in it added as ``texture``
     (so several exemplars form one texture, merged with a default texture of that name), where it gives at least
     two ``crop`` px crops a side."""
-    from . import control
-    from .texstats import load_grey
-
     files = control.default_files()
     known = {file_digest(p) for _, p in files if os.path.isfile(p)}
     for path in exemplars:
@@ -257,8 +244,6 @@ def control_files(exemplars: list[str], texture: str, crop: int) -> list[tuple[s
 
 def exemplar_names(paths: list[str]) -> list[tuple[str, str]]:
     """``[NAME=]FILE`` items -> (name, path); the name defaults to the file's stem and must be unique."""
-    from .control import named_paths
-
     return named_paths(paths, "exemplars", "; name them NAME=FILE")
 
 

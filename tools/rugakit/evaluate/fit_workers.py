@@ -9,20 +9,25 @@ from __future__ import annotations
 
 import hashlib
 import json
+import multiprocessing
 import os
 import time
 from typing import Any, Iterable
 
 import numpy as np
 
+from ..author.scene import grid_plane
+from ..contract.interface import ShaderInterface
+from ..io.usdmesh import StageData
+from ..render.harness import Session
+from ..render.process import run_task
 from ..site.errors import RugaError
+from .control import load_exemplar
+from .texstats import Capture, Prep, compare_features, features_of, select_metrics
 
 
 def patch_stage(res: int, texel: float) -> Any:
     """A flat square patch of side ``res * texel`` metres centred at the origin (rest = deformed pose), in memory."""
-    from ..author.scene import grid_plane
-    from ..io.usdmesh import StageData
-
     mesh = grid_plane(res * texel, res * texel, 4)
     mesh.points = mesh.rest
     return StageData(path=f"<patch {res * texel:g} m>", meshes=[mesh.meshdata()], meters_per_unit=1.0, start=1.0,
@@ -39,9 +44,6 @@ class References:
     share the candidate's plain features."""
 
     def __init__(self, config: dict[str, Any]) -> None:
-        from .control import load_exemplar
-        from .texstats import Capture, Prep, features_of, select_metrics
-
         self.prep = Prep(**config["prep"])
         self.metrics = select_metrics(config["metrics"])
         negate = config.get("negate", [])
@@ -61,8 +63,6 @@ class References:
 
     def compare(self, img: np.ndarray, label: str) -> dict[str, dict[str, float]]:
         """{exemplar: {metric: value}} of one raw synthetic height map."""
-        from .texstats import compare_features, features_of
-
         plain = None
         out = {}
         for name, ref in self.features.items():
@@ -83,9 +83,6 @@ class Worker:
     any number of candidates. Built lazily once per process by :func:`evaluate_task`."""
 
     def __init__(self, config: dict[str, Any]) -> None:
-        from ..render.harness import Session
-        from ..contract.interface import ShaderInterface
-
         self.config = config
         if not os.path.isfile(config["shader"]) or file_digest(config["shader"]) != config["shader_sha"]:
             raise RugaError(f"{config['shader']}: not the shader this fit was set up with (missing or rebuilt)")
@@ -125,8 +122,6 @@ def evaluate_task(task: dict[str, Any]) -> dict[str, Any]:
     time per process, process.run_task). Configurations that differ only in their pattern seeds (a fit's and its
     finalists') share one worker.
     """
-    from ..render.process import run_task
-
     t0 = time.perf_counter()
     config = task["config"]
     setup = json.dumps(_session_config(config), sort_keys=True, default=str)
@@ -148,7 +143,6 @@ class Pool:
         if self.workers <= 1:
             return map(func, tasks)
         if self._pool is None:  # started on first use: a fully logged (resumed) fit starts no renderer
-            import multiprocessing
 
             self._pool = multiprocessing.get_context("spawn").Pool(self.workers)
         return self._pool.imap_unordered(func, tasks)

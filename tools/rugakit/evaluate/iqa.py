@@ -24,15 +24,16 @@ from typing import Any
 
 import numpy as np
 
+from ..io.sheet import save_image
 from ..site.errors import RugaError
+from . import control
+from .texstats import Capture, METRICS, display, features_of, load_grey, select_metrics, write_json
 
 
 def score(ref_path: str, cand_paths: list[str], prep: Any, metrics: list[Any],
           capture: Any = None) -> dict[str, Any]:
     """The table as a dict: reference, preprocessing, metrics and one row of values per candidate. ``capture``
     (a :class:`texstats.Capture`): each candidate is first recorded as the reference was, at its band depth."""
-    from .texstats import features_of, load_grey
-
     ref_img = load_grey(ref_path)  # every file is read (and checked) before any metric runs
     cand_imgs = [load_grey(p) for p in cand_paths]
     ref = prep.apply(ref_img, ref_path)
@@ -69,8 +70,6 @@ def mark_trust(result: dict[str, Any], report: dict[str, Any]) -> None:
 
 
 def format_table(result: dict[str, Any]) -> str:
-    from .texstats import Capture
-
     pre = result["preprocess"]
     metrics = result["metrics"]
     w = max([9] + [len(os.path.basename(r["file"])) for r in result["candidates"]])
@@ -107,8 +106,6 @@ def _colour(g: float) -> tuple[int, int, int]:
 def goodness(result: dict[str, Any]) -> np.ndarray:
     """(candidates, metrics) in [0, 1]: 1 identical to the reference, 0 as far as a different texture (the
     control group's median distance between textures) or, without a control report, the farthest candidate."""
-    from .texstats import METRICS
-
     ms = result["metrics"]
     d = np.array([[METRICS[m["name"]].dissimilarity(r["values"][m["name"]]) for m in ms]
                   for r in result["candidates"]])
@@ -121,10 +118,7 @@ def goodness(result: dict[str, Any]) -> np.ndarray:
 def heatmap(result: dict[str, Any], path: str, thumb: int = 96) -> None:
     """Candidates x metrics heatmap (the style of the paper's Fig. 5): a thumbnail per row, a value per cell,
     colour = goodness (see :func:`goodness`); untrusted metrics' headers are greyed and starred."""
-    from PIL import Image, ImageDraw, ImageFont
-
-    from ..io.sheet import save_image
-    from .texstats import display
+    from PIL import Image, ImageDraw, ImageFont  # Pillow: only where an image is written
 
     ms = result["metrics"]
     rows = result["candidates"]
@@ -180,8 +174,6 @@ def _short(path: str, width: int = 20) -> str:
 
 # --------------------------------------------------------------------------------------------------- CLI
 def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    from . import control
-
     p.description = __doc__.splitlines()[0].split(": ", 1)[1]
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.epilog = "\n".join(__doc__.splitlines()[2:])
@@ -200,9 +192,6 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from . import control
-    from .texstats import Capture, select_metrics, write_json
-
     if args.control:
         if args.heatmap or args.trusted:
             raise RugaError("--control writes the control report (text, --json); --heatmap and --trusted need images")

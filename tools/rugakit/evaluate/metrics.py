@@ -8,6 +8,7 @@ spectrum, gradient orientations, LBP and GLCM, and the sliced Wasserstein distan
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Any
 
 import numpy as np
@@ -58,7 +59,7 @@ MS_SSIM_WEIGHTS = (0.0448, 0.2856, 0.3001, 0.2363, 0.1333)  # Wang, Simoncelli &
 
 def ssim(a: np.ndarray, b: np.ndarray) -> float:
     """scikit-image's SSIM with Wang et al.'s settings (Gaussian window sigma 1.5, population covariance)."""
-    from skimage.metrics import structural_similarity
+    from skimage.metrics import structural_similarity  # an evaluation dependency (requirements/eval.txt)
 
     a, b = common_crop(a, b)
     return float(structural_similarity(a, b, data_range=DATA_RANGE, gaussian_weights=True, sigma=SSIM_SIGMA,
@@ -72,7 +73,7 @@ def ssim_terms(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
     with the same filter (skimage.filters.gaussian, sigma 1.5, truncate 3.5, reflect) and the same border crop;
     ``mean SSIM`` equals ``structural_similarity`` (tests/tools/test_iqa.py checks it).
     """
-    from skimage.filters import gaussian
+    from skimage.filters import gaussian  # an evaluation dependency (requirements/eval.txt)
 
     def f(x: np.ndarray) -> np.ndarray:
         return gaussian(x, sigma=SSIM_SIGMA, truncate=3.5, mode="reflect", preserve_range=True)
@@ -118,7 +119,7 @@ def gmsd(a: np.ndarray, b: np.ndarray) -> float:
     Prewitt gradients, c = 170 / 255^2 of the squared data range (the paper's T = 170 for 8-bit images). The
     paper's own 2x downsampling is the preprocessing's ``scale`` here.
     """
-    from scipy import ndimage as ndi
+    from scipy import ndimage as ndi  # an evaluation dependency (requirements/eval.txt)
 
     a, b = common_crop(a, b)
     c = 170.0 / 255.0 ** 2 * DATA_RANGE ** 2
@@ -145,9 +146,7 @@ def stsim_features(x: np.ndarray) -> dict[str, Any]:
     and adjacent scales (same orientation, coarser upsampled). Computed over whole subbands (one global
     window), so the statistic needs no registration.
     """
-    import warnings
-
-    import pyrtools as pt
+    import pyrtools as pt  # an evaluation dependency (requirements/eval.txt)
 
     h, w = x.shape[0] // 2 * 2, x.shape[1] // 2 * 2
     with warnings.catch_warnings():
@@ -244,7 +243,7 @@ ORIENT_BINS = 36
 def orientation_features(x: np.ndarray) -> np.ndarray:
     """Histogram of gradient orientations (mod 180 degrees, Gaussian derivatives sigma 1), weighted by the
     gradient magnitude, normalised to unit sum."""
-    from scipy import ndimage as ndi
+    from scipy import ndimage as ndi  # an evaluation dependency (requirements/eval.txt)
 
     gy = ndi.gaussian_filter(x, 1.0, order=(1, 0))
     gx = ndi.gaussian_filter(x, 1.0, order=(0, 1))
@@ -265,7 +264,7 @@ LBP_CONFIGS = ((8, 1), (16, 2))  # (points, radius): rotation-invariant uniform 
 def lbp_features(x: np.ndarray) -> list[np.ndarray]:
     """Histograms of rotation-invariant uniform local binary patterns (skimage.feature.local_binary_pattern)
     of the image quantised to 8 bits over +-4 sigma."""
-    from skimage.feature import local_binary_pattern
+    from skimage.feature import local_binary_pattern  # an evaluation dependency (requirements/eval.txt)
 
     q = quantize(x, 256, 4.0)
     hists = []
@@ -288,7 +287,7 @@ GLCM_ANGLES = (0.0, np.pi / 4, np.pi / 2, 3 * np.pi / 4)
 def glcm_features(x: np.ndarray) -> np.ndarray:
     """Grey-level co-occurrence matrices (skimage.feature.graycomatrix; symmetric, normalised) of the image
     quantised to 16 levels over +-3 sigma, at distances 1, 2, 4 and four directions."""
-    from skimage.feature import graycomatrix
+    from skimage.feature import graycomatrix  # an evaluation dependency (requirements/eval.txt)
 
     q = quantize(x, GLCM_LEVELS, 3.0)
     return graycomatrix(q, GLCM_DISTANCES, GLCM_ANGLES, levels=GLCM_LEVELS, symmetric=True, normed=True)
@@ -310,8 +309,8 @@ def _swd_directions() -> np.ndarray:
 
 def swd_features(x: np.ndarray) -> list[np.ndarray]:
     """Quantiles of random 1-D projections of the 5x5 patches of three Laplacian-pyramid bands."""
-    from numpy.lib.stride_tricks import sliding_window_view
-    from scipy import ndimage as ndi
+    from numpy.lib.stride_tricks import sliding_window_view  # NumPy's submodule, loaded where it is used
+    from scipy import ndimage as ndi  # an evaluation dependency (requirements/eval.txt)
 
     dirs = _swd_directions()
     qs = (np.arange(SWD_QUANTILES) + 0.5) / SWD_QUANTILES

@@ -58,14 +58,17 @@ from typing import Any, Iterator
 import numpy as np
 
 from ..io.atomic import atomic_output
-from ..render.bake import check_output_dir
-from ..site.errors import RugaError
 from ..io.exr import read_exr, write_exr
+from ..render.bake import check_output_dir, frame_path
+from ..render.commands import CommandWorker
+from ..site.errors import RugaError
 from ..site.paths import REPO_ROOT, build_dir, oiio_tool
 from ..site.progress import note, track
 
 #: the ``tools/ruga`` command every entry runs, as a user would
 RUGA = os.path.join(REPO_ROOT, "tools", "ruga")
+#: the process every spec of a run bakes in (one Python and one Blender start-up for all its bakes)
+_WORKER = CommandWorker()
 
 
 @dataclass
@@ -104,7 +107,13 @@ class Context:
         return local if os.path.exists(local) else scene
 
     def _run(self, name: str, cmd: list[str], expect_fail: bool = False) -> subprocess.CompletedProcess:
-        proc = subprocess.run(cmd, capture_output=True, text=True)
+        """Run a ``tools/ruga`` command line: a bake in the kept worker process (unless RUGA_WORKER=0), anything
+        else on its own."""
+        kept = os.environ.get("RUGA_WORKER") != "0" and "--scheduler" not in cmd
+        if kept and cmd[0] == RUGA and cmd[1:2] == ["bake"]:
+            proc = _WORKER.run(cmd[1:])
+        else:
+            proc = subprocess.run(cmd, capture_output=True, text=True)
         self.logs[name] = " ".join(cmd) + "\n" + proc.stdout + proc.stderr
         if proc.returncode != 0 and not expect_fail:
             raise AssertionError(f"'{name}' failed ({proc.returncode}):\n{self.logs[name]}")
@@ -123,6 +132,23 @@ class Context:
         if proc.returncode == 0:
             for o, p in paths.items():
                 self.images[f"{name}.{o}"] = read_exr(p)
+        return proc
+
+    def bake_frames(self, prefix: str, scene: str, outputs: list[str], frames: list[float],
+                    res: list[int] | None = None, params: dict[str, Any] | None = None,
+                    shader: str | None = None) -> subprocess.CompletedProcess:
+        """One ``ruga bake --frames`` (one renderer session for every frame) into :attr:`images` as
+        ``<prefix><frame>.<output>``: what :meth:`bake` per frame gives, at the cost of one scene load."""
+        cmd = [RUGA, "bake", self._scene(scene), "--shader", shader or self.shader, "--res", *map(str, res or [64]),
+               "--frames", ",".join(f"{f:g}" for f in frames)]
+        cmd += _common_args(None, params, None)
+        patterns = {o: os.path.join(self.out_dir, f"{prefix}####.{o}.exr") for o in outputs}
+        for o, p in patterns.items():
+            cmd += ["-o", f"{o}={p}"]
+        proc = self._run(prefix + "frames", cmd + ["--force"])
+        for f in frames:
+            for o, p in patterns.items():
+                self.images[f"{prefix}{f:g}.{o}"] = read_exr(frame_path(p, f))
         return proc
 
     def render(self, name: str, scene: str, output: str, res: list[int], spp: int = 1,
@@ -378,7 +404,7 @@ def _results(tasks: list[dict[str, Any]], scheduler: str | None) -> Iterator[tup
         yield from map(regress_task, tasks)
         return
     # distributed is imported here, not at the top: a local run does not pay for starting it
-    from ..render.cluster import DaskPool
+    from ..render.cluster import DaskPool  # Dask: only with --scheduler
 
     with DaskPool(scheduler) as pool:
         yield from pool.imap_unordered(regress_task, tasks)

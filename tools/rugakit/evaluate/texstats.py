@@ -22,13 +22,19 @@ The parts, each used by several tools (nothing here is written twice):
 
 from __future__ import annotations
 
+import io
+import json
 import math
+import os
 from dataclasses import asdict, dataclass
 from typing import Any, Callable
 
 import numpy as np
 
+from ..io.atomic import atomic_output
+from ..io.exr import read_exr
 from ..site.errors import RugaError
+from ..site.fdio import captured_fds
 from .metrics import (glcm_compare, glcm_features, gmsd, lbp_compare, lbp_features, ms_ssim, orientation_compare,
                       orientation_features, psd_compare, psd_features, ssim, stsim_compare, stsim_features,
                       swd_compare, swd_features)
@@ -42,15 +48,10 @@ def load_grey(path: str) -> np.ndarray:
     (missing, empty, truncated, not an image, non-finite pixels) raises a one-line :class:`RugaError` that
     names the file.
     """
-    import os
-
-    from ..site.fdio import captured_fds
-
     if not os.path.isfile(path):
         raise RugaError(f"{path}: no such file")
     if os.path.getsize(path) == 0:
         raise RugaError(f"{path}: empty file")
-    from ..io.exr import read_exr
 
     try:
         with captured_fds():  # libpng & co. print their own complaints on fd 2: keep the message to one line
@@ -71,7 +72,7 @@ def load_grey(path: str) -> np.ndarray:
 def highpass(x: np.ndarray, sigma: float) -> np.ndarray:
     """``x`` less its Gaussian blur of ``sigma`` px (reflected edges): the compared band (:class:`Prep`,
     :class:`Capture`)."""
-    from scipy import ndimage as ndi
+    from scipy import ndimage as ndi  # an evaluation dependency (requirements/eval.txt)
 
     return x - ndi.gaussian_filter(x, float(sigma), mode="reflect")
 
@@ -91,7 +92,7 @@ class Prep:
     scale: int = 2
 
     def apply(self, img: np.ndarray, name: str = "image") -> np.ndarray:
-        from scipy import ndimage as ndi
+        from scipy import ndimage as ndi  # an evaluation dependency (requirements/eval.txt)
 
         x = np.asarray(img, dtype=np.float64)
         if x.ndim != 2:
@@ -181,9 +182,8 @@ class Capture:
         q = np.clip(np.rint(codes), 0, self.levels)
         if not self.jpeg:
             return q
-        import io
 
-        from PIL import Image
+        from PIL import Image  # Pillow: only where an image is written
 
         buf = io.BytesIO()
         Image.fromarray(q.astype(np.uint8)).save(buf, format="JPEG", quality=self.jpeg)
@@ -309,10 +309,6 @@ def evaluate(ref: np.ndarray, cand: np.ndarray, metrics: list[Metric] | None = N
 
 def write_json(path: str, obj: dict[str, Any]) -> None:
     """Write a result as indented JSON, atomically (keys starting with ``_`` are in-memory only)."""
-    import json
-
-    from ..io.atomic import atomic_output
-
     with atomic_output(path) as tmp:
         with open(tmp, "w", encoding="utf-8") as fh:
             json.dump({k: v for k, v in obj.items() if not k.startswith("_")}, fh, indent=1)

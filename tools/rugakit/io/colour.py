@@ -90,7 +90,7 @@ def _pick_view(views: list[str], default: str) -> str:
 def resolve(args: argparse.Namespace) -> ColourSetup:
     """The config, display, view and scene-linear space a beauty render uses; refuse an unknown one (one line)."""
     ensure_bpy_site()
-    import PyOpenColorIO as ocio
+    import PyOpenColorIO as ocio  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     if args.ocio:
         path, source = os.path.abspath(args.ocio), "--ocio"

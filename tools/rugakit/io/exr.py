@@ -11,14 +11,13 @@ import numpy as np
 
 from ..site.bpyenv import ensure_bpy_site
 from ..site.errors import RugaError
+from .atomic import atomic_output
 
 
 def write_exr(path: str, data: np.ndarray, metadata: dict[str, str] | None = None) -> None:
     """Write (H, W, C) float32 as a 32-bit float EXR (C=1: channel ``Y``; C=3: ``R,G,B``), atomically."""
     ensure_bpy_site()
-    import OpenImageIO as oiio
-
-    from .atomic import atomic_output
+    import OpenImageIO as oiio  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     data = np.ascontiguousarray(data, dtype=np.float32)
     h, w, c = data.shape
@@ -45,7 +44,7 @@ def write_exr(path: str, data: np.ndarray, metadata: dict[str, str] | None = Non
 def read_exr(path: str, subimage: int = 0) -> np.ndarray:
     """Read an image as (H, W, C) float32, row 0 at the top of the file."""
     ensure_bpy_site()
-    import OpenImageIO as oiio
+    import OpenImageIO as oiio  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     if not os.path.isfile(path):
         raise RugaError(f"{path}: no such file")

@@ -34,7 +34,7 @@ def display_data(tiles: Sequence[np.ndarray], scale: float | None = None) -> tup
 def contact_sheet(tiles: Sequence[np.ndarray], labels: Sequence[str], cols: int | None = None,
                   title: str | None = None, pad: int = 6, font_size: int = 14):
     """Grid of uint8 (H, W, 3) tiles with a label (may hold newlines) under each; returns a PIL image."""
-    from PIL import Image, ImageDraw, ImageFont
+    from PIL import Image, ImageDraw, ImageFont  # Pillow: only where an image is written
 
     n = len(tiles)
     cols = cols or int(math.ceil(math.sqrt(n)))
@@ -66,7 +66,7 @@ def save_image(img, path: str) -> None:
 
 def save_gif(frames: Sequence[np.ndarray], path: str, fps: float = 12.0) -> None:
     """Animated GIF of uint8 (H, W, 3) frames, looping."""
-    from PIL import Image
+    from PIL import Image  # Pillow: only where an image is written
 
     images = [Image.fromarray(f) for f in frames]
     with atomic_output(path) as tmp:

@@ -30,6 +30,7 @@ Non-finite values are not errors: they are passed through for the shaders' robus
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import re
@@ -38,13 +39,11 @@ from typing import Any
 
 import numpy as np
 
+from ..contract.wiring import (MASK_NAMES as MASK_PRIMVARS, REST_NAMES as REST_PRIMVARS, STRAIN_CURVATURE,
+                               STRAIN_TENSOR as STRAIN_PRIMVARS)  # looked up in this order
+from ..site.bpyenv import ensure_bpy_site
 from ..site.errors import RugaError
-# the per-vertex Green-Lagrange strain's vector primvars (rugakit.author.strain; both or neither) and, optional with them,
-# the curvature of its compression field (kappa d): the ruga_wrinkles inputs of those names
-from ..contract.wiring import MASK_NAMES as MASK_PRIMVARS
-from ..contract.wiring import REST_NAMES as REST_PRIMVARS  # looked up in this order
-from ..contract.wiring import STRAIN_CURVATURE
-from ..contract.wiring import STRAIN_TENSOR as STRAIN_PRIMVARS
+from .atomic import atomic_output
 
 #: Float primvars read as painted masks, named as the ruga_wrinkles parameters they feed.
 _FLOAT2_TYPES = ("GfVec2f", "GfVec2d", "GfVec2h")  # float2/texCoord2f and their double/half forms
@@ -119,12 +118,10 @@ class StageData:
     cameras: list[dict[str, Any]] = field(default_factory=list)  # every camera: the scene's named views
 
 
-def _pxr() -> tuple[Any, Any, Any]:
+def pxr_modules() -> tuple[Any, Any, Any]:
     """(Usd, UsdGeom, Tf) from bpy's embedded site-packages (deferred: the dataclasses need only NumPy)."""
-    from ..site.bpyenv import ensure_bpy_site
-
     ensure_bpy_site()
-    from pxr import Tf, Usd, UsdGeom
+    from pxr import Tf, Usd, UsdGeom  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     return Usd, UsdGeom, Tf
 
@@ -272,7 +269,7 @@ def _vertex_primvars(api: Any, names: tuple[str, ...], time: Any, n: int, where:
 
 def _read_mesh(prim: Any, time: Any, rest_time: Any, where: str, notes: list[str]) -> MeshData:
     """Read one UsdGeomMesh prim at `time` (rest fallback: points at `rest_time`); `where` prefixes messages."""
-    UsdGeom = _pxr()[1]
+    UsdGeom = pxr_modules()[1]
     mesh = UsdGeom.Mesh(prim)
     points, counts, indices = _read_topology(mesh, time, where)
     n = points.shape[0]
@@ -299,7 +296,7 @@ def _read_cameras(stage: Any, time: Any) -> list[dict[str, Any]]:
     """Every UsdGeomCamera on the stage in traversal order, as plain dicts: path, name, transform (4x4, row
     vectors), focal length and apertures, projection, clipping range, and what Ruga's scenes add to a named
     view in the prim's customData: ``ruga:frame`` (the frame the view is meant for) and its doc."""
-    UsdGeom = _pxr()[1]
+    UsdGeom = pxr_modules()[1]
     cams = []
     for prim in stage.Traverse():
         if prim.IsA(UsdGeom.Camera):
@@ -334,7 +331,7 @@ def read_stage(path: str, frame: float | None = None) -> StageData:
         raise RugaError(f"{path}: is a directory, not a USD file")
     if os.path.getsize(path) == 0:
         raise RugaError(f"{path}: file is empty")
-    Usd, UsdGeom, Tf = _pxr()
+    Usd, UsdGeom, Tf = pxr_modules()
     try:
         stage = Usd.Stage.Open(path)
     except Tf.ErrorException as exc:
@@ -404,7 +401,7 @@ def rest_frame_warning(data: StageData) -> str | None:
     if any(md.strain for md in data.meshes) or any(_rigid_residual(md.rest, md.points) > REST_TOLERANCE
                                                     for md in data.meshes):
         return None
-    Usd, UsdGeom, _ = _pxr()
+    Usd, UsdGeom, _ = pxr_modules()
     stage = Usd.Stage.Open(data.path)
     deforming: set[float] = set()
     for md in data.meshes:
@@ -427,12 +424,8 @@ def overlay_layer(path: str, scene: str, key: str, record: dict[str, Any], comme
     directory), its custom layer data ``{key: record as JSON}`` and `comment`: the start of a layer that adds
     primvars to a scene's meshes with ``over`` specs (tools/ruga facemask, tools/ruga strain). Write it with
     :func:`export_layer`."""
-    import json
-
-    from ..site.bpyenv import ensure_bpy_site
-
     ensure_bpy_site()
-    from pxr import Sdf
+    from pxr import Sdf  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     layer = Sdf.Layer.CreateAnonymous(".usda")
     layer.subLayerPaths.append(os.path.relpath(os.path.abspath(scene), os.path.dirname(os.path.abspath(path))))
@@ -443,8 +436,6 @@ def overlay_layer(path: str, scene: str, key: str, record: dict[str, Any], comme
 
 def export_layer(layer: Any, path: str) -> None:
     """Write `layer` to `path` through a temporary file (a failed run leaves `path` untouched)."""
-    from .atomic import atomic_output
-
     with atomic_output(path) as tmp:
         if not layer.Export(tmp):
             raise RugaError(f"{path}: USD could not write the layer")

@@ -18,12 +18,22 @@ import re
 import sys
 from typing import Any
 
-from .camera import check_camera_args, pick_camera, view_frame
+import numpy as np
+
+from ..contract.interface import ShaderInterface
+from ..contract.presets import preset_values
 from ..io.colour import DATA_TAGS
+from ..io.exr import write_exr
+from ..io.sheet import display_data, save_image
+from ..io.udim import udim_offset, udim_tiles
+from ..io.usdmesh import read_stage, rest_frame_warning
 from ..site.errors import RugaError
-from .mapcheck import check_maps
-from ..site.paths import UDIM_TOKEN
+from ..site.paths import UDIM_TOKEN, resolve_scene
 from ..site.progress import note, track
+from .camera import check_camera_args, pick_camera, view_frame
+from .harness import Session
+from .mapcheck import check_maps
+from .process import run_task
 
 
 def add_common_arguments(p: argparse.ArgumentParser) -> None:
@@ -92,14 +102,9 @@ def frame_path(pattern: str, frame: float) -> str:
     return pattern[:m.start()] + f"{int(round(frame)):0{len(m.group())}d}" + pattern[m.end():]
 
 
-
-
 def parse_udim(text: str, stage: Any) -> list[int]:
     """``auto`` (every tile the meshes' UVs touch), ``1001,1002`` or a range ``1001-1012``."""
-    from ..io.udim import udim_offset, udim_tiles
-
     if text == "auto":
-        import numpy as np
 
         tiles = udim_tiles(np.concatenate([np.asarray(md.st)[np.asarray(md.st_indices)] for md in stage.meshes]))
         if not tiles:
@@ -197,8 +202,6 @@ def route_params(items: list[str], ifaces: list[Any]) -> dict[str, list[str]]:
 def layer_params(args: argparse.Namespace, ifaces: list[Any]) -> list[dict[str, Any]]:
     """Each layer's values: its part of the preset, then its ``--param`` values (route_params), held to the
     metadata unless ``--no-param-check``; a value its mode does not read is named once (warn_unread)."""
-    from ..contract.presets import preset_values
-
     routed = route_params(args.param, ifaces)
     out = []
     for iface in ifaces:
@@ -217,10 +220,6 @@ def prepare(args: argparse.Namespace, shader: str,
     """Validate everything cheap before the renderer starts: shaders, parameters, scene, camera, rest pose.
     Returns the main shader's interface and values, the stage and the scene path; ``args.layers`` holds every
     layer's (interface, values), the ``extra`` shaders' after the main one (a multi-layer render)."""
-    from ..contract.interface import ShaderInterface
-    from ..site.paths import resolve_scene
-    from ..io.usdmesh import read_stage, rest_frame_warning
-
     ifaces = [ShaderInterface.load(s) for s in (shader, *extra)]
     values = layer_params(args, ifaces)
     args.layers = list(zip(ifaces, values))
@@ -253,9 +252,7 @@ def prepare(args: argparse.Namespace, shader: str,
 def write_preview(path: str, data: Any) -> str:
     """An 8-bit preview of baked data, on the contact sheets' scale (sheet.display_data: 1/max|value|, signed data
     centred on grey), written atomically."""
-    from PIL import Image
-
-    from ..io.sheet import display_data, save_image
+    from PIL import Image  # Pillow: only where an image is written
 
     tiles, _ = display_data([data])
     save_image(Image.fromarray(tiles[0]), path)
@@ -356,9 +353,6 @@ class FrameBaker:
     ``run`` gathers; picklable), which bakes one frame's outputs after another: here, or in a cluster worker."""
 
     def __init__(self, job: dict[str, Any]) -> None:
-        from .harness import Session
-        from ..io.usdmesh import read_stage
-
         self.job = job
         frame, subdivision, levels, bind, rest_attribute = job["stage"]
         self.session = Session(threads=job["threads"], quiet=not job["verbose"])
@@ -368,9 +362,6 @@ class FrameBaker:
     def bake(self, frame: float | None, tiles: list[int], pose: bool = True) -> list[str]:
         """Bake every output at ``frame`` on ``tiles``, each written atomically (its PNG preview beside it with
         ``png``); returns the paths written. ``pose`` False: the session's pose is ``frame``'s already."""
-        from ..io.exr import write_exr
-        from ..io.usdmesh import read_stage
-
         job, written = self.job, []
         if pose and frame is not None:
             self.session.set_points(read_stage(job["scene"], frame))
@@ -393,8 +384,6 @@ def bake_task(task: dict[str, Any]) -> dict[str, Any]:
     """One (frame, tile) of a bake job in a cluster worker: ``{"job", "frame", "tile"}`` -> the same with
     ``written``, the paths written. The worker keeps its session for the next task of the same job and runs one
     task at a time."""
-    from .process import run_task
-
     key = json.dumps({k: v for k, v in task["job"].items() if k != "iface"}, sort_keys=True, default=str)
     written = run_task("bake", key, lambda: FrameBaker(task["job"]),
                        lambda baker: baker.bake(task["frame"], [task["tile"]]))
@@ -409,7 +398,7 @@ def _connect(args: argparse.Namespace) -> Any:
     if not args.frames:
         raise RugaError("--scheduler spreads the frames of --frames over a cluster: pass --frames too")
     # distributed is imported here, not at the top: a local bake does not pay for starting it
-    from .cluster import DaskPool
+    from .cluster import DaskPool  # Dask: only with --scheduler
 
     return DaskPool(args.scheduler)
 
@@ -417,7 +406,7 @@ def _connect(args: argparse.Namespace) -> Any:
 def _bake_on_cluster(pool: Any, todo: list[dict[str, Any]], tiled: bool) -> None:
     """The tasks on ``pool``'s cluster, a progress bar here; the temporary files of tasks whose worker died are
     removed once nothing runs (finished outputs are kept whatever happens)."""
-    from . import cluster
+    from . import cluster  # Dask: only with --scheduler
 
     expected = [tile_path(frame_path(p, t["frame"]), t["tile"]) for t in todo for _, p in t["job"]["outputs"]]
     try:

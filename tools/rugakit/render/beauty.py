@@ -12,14 +12,16 @@ from typing import Any
 
 import numpy as np
 
-from ..site.errors import RugaError
 from ..contract.interface import ShaderInterface
 from ..contract.network import MATERIAL_SOCKETS
+from ..contract.wiring import connect_principled, link_layers, set_principled
+from ..io.atomic import atomic_output
 from ..io.exr import read_exr
+from ..site.bpyenv import bpy_package_dir
+from ..site.errors import RugaError
 from ..site.fdio import silenced
 from .process import check_interrupt
 from .scriptnode import script_node
-from ..contract.wiring import connect_principled, link_layers, set_principled
 
 class BeautyMixin:
     """Lit renders: the Ruga network (wrinkles -> microstructure) into a Principled BSDF, studio lighting."""
@@ -58,8 +60,6 @@ class BeautyMixin:
     def _set_lights(self, environment: str, env_strength: float, sun_strength: float,
                     sun_direction: tuple[float, float, float]) -> None:
         """A studio HDRI bundled with Blender as the environment, and a warm key sun."""
-        from ..site.bpyenv import bpy_package_dir
-
         bpy = self.bpy
         world = bpy.data.worlds.new("ruga_world")
         world.use_nodes = True
@@ -75,7 +75,7 @@ class BeautyMixin:
         out = nt.nodes.new("ShaderNodeOutputWorld")
         nt.links.new(bg.outputs["Background"], out.inputs["Surface"])
         self.scene.world = world
-        from mathutils import Vector
+        from mathutils import Vector  # Blender: loaded when a session starts
 
         ob = self.scene.objects.get("ruga_key")
         if ob is None:
@@ -91,7 +91,7 @@ class BeautyMixin:
     def look_at(self, eye: tuple[float, float, float], target: tuple[float, float, float], width: int,
                 height: int, lens: float = 50.0) -> None:
         """A camera at `eye` looking at `target` (Z up)."""
-        from mathutils import Vector
+        from mathutils import Vector  # Blender: loaded when a session starts
 
         self.set_camera(None, width, height)
         cam = self.scene.camera
@@ -123,7 +123,6 @@ class BeautyMixin:
             bpy.ops.render.render(write_still=False)
         check_interrupt()
         result = bpy.data.images["Render Result"]
-        from ..io.atomic import atomic_output
 
         with atomic_output(path_png) as tmp:
             sc.render.image_settings.file_format = "PNG"

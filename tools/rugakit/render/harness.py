@@ -25,15 +25,17 @@ from __future__ import annotations
 import math
 import os
 import sys
+import tempfile
 from typing import Any
 
 import numpy as np
 
-from ..site.errors import RugaError
 from ..contract.interface import COVERAGE, ShaderInterface
+from ..contract.wiring import PRIMVAR_INPUTS
 from ..io.exr import read_exr
-from ..site.fdio import silenced
 from ..io.udim import udim_offset
+from ..site.errors import RugaError
+from ..site.fdio import silenced
 from .beauty import BeautyMixin, neutral_view
 from .process import check_interrupt, python_sigint
 from .scriptnode import BINDINGS, script_node
@@ -49,7 +51,7 @@ class Session(BeautyMixin):
         with silenced(quiet):
             import bpy  # noqa: F401
 
-        import bpy
+        import bpy  # Blender: loaded when a session starts
 
         self.bpy = bpy
         with silenced(quiet):
@@ -79,7 +81,6 @@ class Session(BeautyMixin):
         self._iface: ShaderInterface | None = None
         python_sigint()
 
-
     # ----------------------------------------------------------------------------------------- scene
     def load_stage(self, stage: Any, subdivision: str = "auto", subdiv_levels: int = 2, bind: str = "param",
                    rest_attribute: str | None = None) -> None:
@@ -104,7 +105,6 @@ class Session(BeautyMixin):
                             "pass one rest attribute name")
         self.bind = bind
         self.rest_attribute = names.pop() if names else "Pref"
-        from ..contract.wiring import PRIMVAR_INPUTS
 
         self.primvars = tuple(n for n in PRIMVAR_INPUTS
                               if stage.meshes and all(n in md.masks or n in md.strain for md in stage.meshes))
@@ -335,7 +335,7 @@ class Session(BeautyMixin):
         sc.render.use_border = sc.render.use_crop_to_border = False
         if camera:
             m = np.asarray(camera["transform"], dtype=np.float64).T  # USD row vectors -> column vectors
-            from mathutils import Matrix
+            from mathutils import Matrix  # Blender: loaded when a session starts
 
             cam.matrix_world = Matrix([list(r) for r in m])  # a plain nested list would be read column-major
             # USD authors focal length and aperture in the same (arbitrary) unit: only their ratio matters
@@ -393,7 +393,6 @@ class Session(BeautyMixin):
         check_interrupt()
         result = bpy.data.images["Render Result"]
         # Reading Render Result pixels needs a viewer node; save to a temp EXR and read it back instead.
-        import tempfile
 
         with tempfile.TemporaryDirectory(prefix="ruga-render-") as tmp:
             path = os.path.join(tmp, "r.exr")
@@ -412,7 +411,7 @@ def _world_verts(ob: Any) -> np.ndarray:
 
 def _blender_matrix(m: np.ndarray) -> Any:
     """A USD row-vector 4x4 transform as a Blender (column-vector) Matrix."""
-    from mathutils import Matrix
+    from mathutils import Matrix  # Blender: loaded when a session starts
 
     t = np.asarray(m, dtype=np.float64).T
     return Matrix([list(map(float, r)) for r in t])

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..io.udim import udim_tiles
 from ..site.bpyenv import ensure_bpy_site
 from ..site.errors import RugaError
 from ..site.paths import UDIM_TOKEN
@@ -23,7 +24,7 @@ from ..site.paths import UDIM_TOKEN
 def image_channels(path: str) -> int | None:
     """Channel count of an image file, None when it cannot be read as one."""
     ensure_bpy_site()
-    import OpenImageIO as oiio
+    import OpenImageIO as oiio  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     inp = oiio.ImageInput.open(path)
     if inp is None:
@@ -38,7 +39,6 @@ def files_of(path: str, st: np.ndarray) -> list[str]:
     """The files a map name stands for: itself, or one per UDIM tile the UV map touches."""
     if UDIM_TOKEN not in path:
         return [path]
-    from ..io.udim import udim_tiles
 
     return [path.replace(UDIM_TOKEN, str(t)) for t in udim_tiles(st)]
 

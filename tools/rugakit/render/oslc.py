@@ -31,11 +31,16 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import subprocess
 import sys
 import tempfile
 from dataclasses import dataclass, field
 
+from ..io.atomic import atomic_output
+from ..site.bpyenv import ensure_bpy_site
 from ..site.errors import RugaError
+from ..site.fdio import captured_fds
+from ..site.toolchain import find_tool
 
 _INCLUDE_RE = re.compile(r'^\s*#\s*include\s*([<"])([^">]+)[">]')
 _PRAGMA_ONCE_RE = re.compile(r"^\s*#\s*pragma\s+once\b")
@@ -110,13 +115,9 @@ def flatten(source: str, include_dirs: list[str], defines: list[str], undefines:
 
 def _compile_capturing(src: str, dst: str) -> tuple[bool, list[str]]:
     """Run the embedded compiler with stdout/stderr captured at the file-descriptor level."""
-    from ..site.bpyenv import ensure_bpy_site
-
     ensure_bpy_site()
     import bpy  # noqa: F401  (loads _cycles)
-    import _cycles
-
-    from ..site.fdio import captured_fds
+    import _cycles  # Blender: loaded when a session starts
 
     with captured_fds() as lines:
         ok = bool(_cycles.osl_compile(src, dst))
@@ -124,8 +125,6 @@ def _compile_capturing(src: str, dst: str) -> tuple[bool, list[str]]:
 
 
 def _write_depfile(path: str, target: str, deps: list[str]) -> None:
-    from ..io.atomic import atomic_output
-
     def esc(p: str) -> str:
         return p.replace(" ", "\\ ")
 
@@ -250,11 +249,7 @@ def main(argv: list[str]) -> int:
     if argv[:1] == ["--embedded"]:
         argv = argv[1:]
     else:
-        from ..site.toolchain import find_tool
-
         real = find_tool("oslc")
         if real is not None:
-            import subprocess
-
             return subprocess.run([real, *argv]).returncode
     return run(build_parser().parse_args(_normalise_argv(argv)))

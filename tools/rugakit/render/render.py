@@ -20,12 +20,15 @@ import sys
 
 import numpy as np
 
+from ..contract.presets import load_presets
+from ..io.atomic import atomic_output
+from ..io.colour import add_colour_arguments, resolve as resolve_colour, use_config
+from ..io.exr import write_exr
+from ..site.bpyenv import ensure_bpy_site
+from ..site.errors import RugaError
 from .bake import add_common_arguments, add_res_argument, check_output_dir, metadata, parse_res, prepare
 from .camera import add_camera_arguments, apply_camera
-from ..io.colour import add_colour_arguments, use_config
-from ..io.colour import resolve as resolve_colour
-from ..site.errors import RugaError
-from ..io.exr import write_exr
+from .harness import Session
 
 
 def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -57,12 +60,8 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 def write_png(path: str, data: np.ndarray) -> None:
     """8-bit preview of data in [0, 1] (no display transform: this is data, not a beauty image)."""
-    from ..site.bpyenv import ensure_bpy_site
-
     ensure_bpy_site()
-    import OpenImageIO as oiio
-
-    from ..io.atomic import atomic_output
+    import OpenImageIO as oiio  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     rgb = data if data.shape[2] == 3 else np.repeat(data[..., :1], 3, axis=2)
     img = (np.clip(np.nan_to_num(rgb), 0, 1) * 255 + 0.5).astype(np.uint8)
@@ -85,9 +84,6 @@ def _floats(text: str, what: str) -> list[float]:
 
 def run_beauty(args: argparse.Namespace) -> int:
     """The lit material through the camera."""
-    from .harness import Session
-    from ..contract.presets import load_presets
-
     w, h = args.res
     if not args.out.lower().endswith(".png"):
         raise RugaError(f"-o {args.out}: a beauty render is written as .png (with a linear .exr beside it)")
@@ -123,8 +119,6 @@ def run_beauty(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .harness import Session
-
     w, h = args.res = parse_res(args.res)
     if args.spp is None:
         args.spp = 16 if args.beauty else 1

@@ -7,9 +7,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..contract.wiring import bind_geometry, bind_primvars
 from ..site.errors import RugaError
 from ..site.fdio import silenced
-from ..contract.wiring import bind_geometry, bind_primvars
 
 #: How the rest pose reaches the shaders (see the module docstring).
 BINDINGS = ("param", "lookup", "none")

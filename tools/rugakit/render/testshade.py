@@ -43,6 +43,9 @@ from typing import Any
 
 import numpy as np
 
+from ..io.exr import read_exr
+from ..reference import strain as R
+from ..reference.motions import PLANE_MAPS, PLANE_SIDE
 from ..site.errors import RugaError
 from ..site.paths import REPO_ROOT
 
@@ -96,8 +99,6 @@ def _deformed_plane(F2: np.ndarray, width: float, height: float, shift: np.ndarr
 def grid_for(scene: str) -> Grid:
     """The testshade grid that stands for ``scene`` (a Cycles scene name, ``bent_sheet`` or
     ``plane_rest_centers``)."""
-    from ..reference.motions import PLANE_MAPS, PLANE_SIDE
-
     if scene == "plane_rest_centers":
         # Cycles' plane_rest bake sample for sample: pixel centres, st = (u, v), Pref = 0.1 st - 0.05
         rest = _affine(np.diag([PLANE_SIDE, PLANE_SIDE, 0.0]), np.array([-PLANE_SIDE / 2, -PLANE_SIDE / 2, 0.0]))
@@ -174,8 +175,6 @@ def compile_grid_shader(oslc: str, out_dir: str) -> str:
 def shade(testshade: str, oso: str, grid_oso: str, scene: str, outputs: list[str], res: list[int],
           params: dict[str, Any] | None, out_dir: str, name: str) -> tuple[dict[str, np.ndarray], str]:
     """Run testshade for one bake-equivalent; return ``({output: image}, log)``."""
-    from ..io.exr import read_exr
-
     grid = grid_for(scene)
     w, h = _size(res)
     sparams = shader_params(oso)
@@ -263,8 +262,6 @@ def grid_strains(scene: str, res: list[int], model: str = "intrinsic",
     Jacobians of the grid's maps by central differences in float64 (step 1e-6 in u and v: exact for the affine
     planes, error ~1e-12 for the bent sheet), solved with the same functions as the mesh reference.
     """
-    from ..reference import strain as R
-
     grid = grid_for(scene)
     uu, vv = _coords(grid, res)
     e = 1e-6

@@ -38,12 +38,23 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..io.atomic import atomic_output
-from ..site.errors import RugaError
-from ..site.paths import INCLUDE_DIR, SCENES_DIR, build_dir
+from ..author.b2r import make_moments
 from ..author.scenes import ELBOW_VIEWS, FACE_VIEWS
+from ..contract.interface import ShaderInterface
 from ..contract.presets import preset_values
 from ..contract.wiring import link_layers
+from ..io.atomic import atomic_output
+from ..io.exr import write_exr
+from ..io.sheet import save_image
+from ..io.usdmesh import read_stage
+from ..render.harness import Session
+from ..render.oslc import compile_shader
+from ..render.scriptnode import script_node
+from ..site.bpyenv import ensure_bpy_site
+from ..site.errors import RugaError
+from ..site.fdio import silenced
+from ..site.paths import INCLUDE_DIR, SCENES_DIR, build_dir
+from .demo import FACE
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 PLANE = os.path.join(SCENES_DIR, "plane_uniaxial_compress.usda")
@@ -58,8 +69,6 @@ def _log(msg: str) -> None:
 
 
 def _compile_probes(out: str) -> dict[str, str]:
-    from ..render.oslc import compile_shader
-
     os.makedirs(out, exist_ok=True)
     probes = {}
     for name in ("osl_gabor", "worley4", "constant", "texture_blend4"):
@@ -73,9 +82,6 @@ def _compile_probes(out: str) -> dict[str, str]:
 
 def _bench_maps(out: str) -> list[str]:
     """Four bump-slopes wrinkle maps (tools/ruga b2r of sinusoidal folds, 1024^2) for the wrinklemaps setups."""
-    from ..author.b2r import make_moments
-    from ..io.exr import write_exr
-
     os.makedirs(out, exist_ok=True)
     paths = []
     n = 1024
@@ -96,9 +102,6 @@ class Bench:
     """One Cycles session; each setup is a material whose Emission is driven by the pattern under test."""
 
     def __init__(self, res: int, spp: int, repeats: int, threads: int, clock: str = "wall") -> None:
-        from ..render.harness import Session
-        from ..contract.interface import ShaderInterface
-
         self.res, self.spp, self.repeats = res, spp, repeats
         #: "wall": elapsed time; "cpu": this process's CPU time (Cycles renders on threads of this process), which
         #: on a machine shared with other jobs counts only the cycles the render got, not the time it waited
@@ -111,8 +114,6 @@ class Bench:
 
     # ------------------------------------------------------------------------------------------ scenes
     def use_scene(self, path: str, frame: float | None, view: str) -> None:
-        from ..io.usdmesh import read_stage
-
         s = self.session
         s.load_stage(read_stage(path, frame))
         if view == "plane":  # looking straight down; 0.06 m of the 0.07 x 0.1 m compressed plane: filled
@@ -139,8 +140,6 @@ class Bench:
             ob.data.materials.append(mat)
 
     def _script(self, nt: Any, path: str, params: dict[str, Any] | None = None) -> Any:
-        from ..render.scriptnode import script_node
-
         return script_node(nt, path, params)
 
     def setups(self) -> dict[str, tuple[str, Callable[[Any, Any], None]]]:
@@ -211,8 +210,6 @@ class Bench:
 
     # ------------------------------------------------------------------------------------------ timing
     def time_render(self, backend: str) -> float:
-        from ..site.fdio import silenced
-
         sc = self.session.scene
         sc.cycles.shading_system = backend == "osl"
         sc.cycles.samples = self.spp
@@ -243,8 +240,6 @@ class Bench:
 
 def _displacement(bench: Bench, res: int, spp: int) -> dict[str, Any]:
     """Elbow frame 25: bump + b2r on the base mesh vs the baked height as true displacement (adaptive, 1 px)."""
-    from ..io.exr import write_exr
-
     s = bench.session
     bpy = s.bpy
     sc = s.scene
@@ -311,10 +306,8 @@ def _displacement(bench: Bench, res: int, spp: int) -> dict[str, Any]:
 
 def _peak_memory(exr: str) -> float | None:
     """Cycles' peak memory from the render's stamp metadata (MB), if present."""
-    from ..site.bpyenv import ensure_bpy_site
-
     ensure_bpy_site()
-    import OpenImageIO as oiio
+    import OpenImageIO as oiio  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     inp = oiio.ImageInput.open(exr)
     if inp is None:
@@ -335,10 +328,6 @@ def _peak_memory(exr: str) -> float | None:
 
 def _harness_cost(quick: bool) -> dict[str, float]:
     """Process start + import + first bake (JIT) as a user sees it, and warm bakes in one process."""
-    from ..render.harness import Session
-    from ..contract.interface import ShaderInterface
-    from ..io.usdmesh import read_stage
-
     t = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         subprocess.run([os.path.join(os.path.dirname(HERE), "ruga"), "bake", PLANE, "--shader", "ruga_wrinkles",
@@ -398,7 +387,7 @@ def _growth(bench: Bench) -> list[dict[str, Any]]:
 def _osl_version() -> str:
     """The OSL version Cycles was built with (e.g. "1.14.7"), or "" where the build does not say."""
     try:
-        import _cycles
+        import _cycles  # Blender: loaded when a session starts
 
         return ".".join(p.strip() for p in str(_cycles.osl_version_string).split(","))
     except (ImportError, AttributeError):
@@ -407,9 +396,7 @@ def _osl_version() -> str:
 
 def bar_chart(record: dict[str, Any], path: str) -> None:
     """Horizontal bars of ns/sample (median) per setup, plane scene."""
-    from PIL import Image, ImageDraw, ImageFont
-
-    from ..io.sheet import save_image
+    from PIL import Image, ImageDraw, ImageFont  # Pillow: only where an image is written
 
     plane = record["plane"]
     items = sorted(((k, v["ns_per_sample_median"]) for k, v in plane.items() if not k.startswith("constant")),
@@ -450,7 +437,7 @@ def run(args: argparse.Namespace) -> int:
     repeats = args.repeats or (2 if args.quick else 3)
     t0 = time.time()
     bench = Bench(res, spp, repeats, args.threads, args.clock)
-    import bpy
+    import bpy  # Blender: loaded when a session starts
 
     names = ["constant_svm", "constant_osl", "ruga_wrinkles", "ruga_folds", "ruga_microstructure", "network",
              "network_folds", "osl_gabor", "worley4", "blender_gabor", "blender_voronoi_f1", "blender_noise_fbm4",
@@ -468,7 +455,6 @@ def run(args: argparse.Namespace) -> int:
     _log("elbow")
     bench.use_scene(ELBOW, 25, "elbow")
     record["elbow"] = bench.measure(["constant_svm", "constant_osl", "ruga_wrinkles", "network", "blender_gabor"])
-    from .demo import FACE
 
     if os.path.exists(FACE):
         _log("face (ICT, smile)")

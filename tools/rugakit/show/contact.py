@@ -10,8 +10,11 @@ from __future__ import annotations
 
 import argparse
 
+from ..io.sheet import contact_sheet, save_gif, save_image, to_display
+from ..io.usdmesh import read_stage
 from ..render.bake import add_common_arguments, add_res_argument, parse_frames, parse_res, prepare
 from ..render.camera import add_camera_arguments, apply_camera
+from ..render.harness import Session
 from ..site.errors import RugaError
 from ..site.progress import track
 
@@ -33,10 +36,6 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..render.harness import Session
-    from ..io.sheet import contact_sheet, save_gif, save_image, to_display
-    from ..io.usdmesh import read_stage
-
     if not args.out.lower().endswith(".png"):
         raise RugaError(f"-o {args.out}: the contact sheet is a .png")
     iface, params, stage, scene = prepare(args, args.shader)

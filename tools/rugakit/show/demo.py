@@ -44,13 +44,20 @@ from typing import Any
 
 import numpy as np
 
+from ..author import wrinklemap
 from ..author.scenes import ELBOW_VIEWS, FACE_VIEWS
+from ..contract.interface import ShaderInterface
+from ..contract.presets import load_presets, preset_values, region_values
+from ..io.sheet import contact_sheet, save_gif, save_image, to_display
+from ..io.usdmesh import read_stage
+from ..render import render
+from ..render.harness import Session
 from ..site.errors import RugaError
-from ..site.paths import DATA_DIR, SCENES_DIR
+from ..site.paths import DATA_DIR, SCENES_DIR, available_shaders, build_dir
 from ..site.progress import note, track
-from ..contract.presets import preset_values
 from .demo_folds import fig6_folds, folds_curved, folds_phasor
 from .demo_micro import exemplar_sheet, fig3, fig8_micro_strain, fit_candidates_sheet
+from .sweep import build_parser as sweep_parser, run as sweep_run
 
 #: The scenes' named views (rugakit.author.scenes, the cameras under /World/Cameras): the inside of the elbow's bend,
 #: its 2.5 cm close-up, and the face's eye corner.
@@ -73,8 +80,6 @@ def _log(msg: str) -> None:
 
 
 def _material(preset: str) -> dict[str, Any]:
-    from ..contract.presets import load_presets
-
     return dict(load_presets().get(preset, {}).get("material", SKIN_FALLBACK))
 
 
@@ -88,9 +93,7 @@ FIG1_PANELS = (("without: base mesh only", None), ("Gabor noise (artist, fold_no
 
 def fig1(session: Any, wrinkles: Any, out: str, w: int, h: int, spp: int) -> str:
     """Without wrinkles, with the artist response and with the physical folds, side by side."""
-    from PIL import Image
-
-    from ..io.sheet import contact_sheet, save_image
+    from PIL import Image  # Pillow: only where an image is written
 
     tiles = []
     for label, extra in FIG1_PANELS:
@@ -115,10 +118,7 @@ def fig1(session: Any, wrinkles: Any, out: str, w: int, h: int, spp: int) -> str
 def bend_sequence(session: Any, wrinkles: Any, scene: str, out: str, w: int, h: int, spp: int,
                   frames: list[float]) -> tuple[str, str]:
     """The bend, frame by frame (PNG sequence + GIF)."""
-    from PIL import Image
-
-    from ..io.sheet import save_gif
-    from ..io.usdmesh import read_stage
+    from PIL import Image  # Pillow: only where an image is written
 
     seq_dir = os.path.join(out, "elbow_bend")
     os.makedirs(seq_dir, exist_ok=True)
@@ -139,9 +139,6 @@ def bend_sequence(session: Any, wrinkles: Any, scene: str, out: str, w: int, h: 
 
 def tension_sheet(session: Any, wrinkles: Any, scene: str, out: str, w: int, h: int, frames: list[float]) -> str:
     """The tension map through the scene's own camera (side view: compressed inside, stretched outside)."""
-    from ..io.sheet import contact_sheet, save_image, to_display
-    from ..io.usdmesh import read_stage
-
     session.set_shader(wrinkles, {})
     session.set_camera(read_stage(scene, frames[0]).camera, w, h)
     tiles = []
@@ -155,8 +152,6 @@ def tension_sheet(session: Any, wrinkles: Any, scene: str, out: str, w: int, h: 
 
 
 def _layers(session: Any, preset: str, micro: bool = True) -> list[tuple[Any, dict[str, Any]]]:
-    from ..contract.interface import ShaderInterface
-
     w = ShaderInterface.load("ruga_wrinkles")
     layers = [(w, preset_values(w, preset))]
     if micro:
@@ -167,9 +162,7 @@ def _layers(session: Any, preset: str, micro: bool = True) -> list[tuple[Any, di
 
 def fig2(session: Any, out: str, w: int, h: int, spp: int) -> str:
     """Close-up: wrinkles alone | wrinkles + microstructure."""
-    from PIL import Image
-
-    from ..io.sheet import contact_sheet, save_image
+    from PIL import Image  # Pillow: only where an image is written
 
     tiles, labels = [], []
     for label, micro in (("mesostructure: dynamic wrinkles", False), ("+ microstructure (pores, furrows)", True)):
@@ -187,9 +180,7 @@ def fig2(session: Any, out: str, w: int, h: int, spp: int) -> str:
 
 def fig4(session: Any, out: str, w: int, h: int, spp: int) -> str:
     """The four materials on the bent elbow."""
-    from PIL import Image
-
-    from ..io.sheet import contact_sheet, save_image
+    from PIL import Image  # Pillow: only where an image is written
 
     tiles = []
     for preset in MATERIALS:
@@ -208,9 +199,7 @@ def fig4(session: Any, out: str, w: int, h: int, spp: int) -> str:
 
 def preset_thumbnails(session: Any, out: str, w: int, h: int, spp: int) -> list[str]:
     """``presets/<preset>.png``: every preset's wrinkles and microstructure on the elbow's inside view."""
-    from PIL import Image
-
-    from ..contract.presets import load_presets
+    from PIL import Image  # Pillow: only where an image is written
 
     folder = os.path.join(out, "presets")
     os.makedirs(folder, exist_ok=True)
@@ -232,21 +221,11 @@ def fig5_face(out: str, w: int, h: int, spp: int) -> str:
     The face is read through its painted skin regions (``FACE_REGIONS``, made by ``tools/ruga facemask``): the
     primvars ``region`` (eye corners) and ``region2`` (cheeks) become mesh attributes that the harness wires into
     the wrinkles' Region Mask and Region 2 Mask (wiring.bind_primvars); forehead skin elsewhere."""
-    from PIL import Image
-
-    from ..render.harness import Session
-    from ..contract.interface import ShaderInterface
-    from ..contract.presets import load_presets
-    from ..io.sheet import contact_sheet, save_image, to_display
-    from ..io.usdmesh import read_stage
+    from PIL import Image  # Pillow: only where an image is written
 
     wr = ShaderInterface.load("ruga_wrinkles")
-    presets = load_presets()
-    params = preset_values(wr, "skin_forehead")
-    for prefix, preset in (("region_", "skin_eyes"), ("region2_", "skin_cheek")):
-        phys = presets[preset]["ruga_wrinkles"]
-        for key in ("film_thickness", "stiffness_ratio", "bandwidth", "crest_length"):  # each region's material
-            params[prefix + key] = wr.coerce(prefix + key, phys[key])
+    params = {**preset_values(wr, "skin_forehead"), **region_values(wr, "region_", "skin_eyes"),
+              **region_values(wr, "region2_", "skin_cheek")}
     scene = FACE_REGIONS if os.path.exists(FACE_REGIONS) else FACE
     session = Session()
     stage = read_stage(scene, 1.0)
@@ -279,9 +258,6 @@ def fig5_face(out: str, w: int, h: int, spp: int) -> str:
 
 
 def sweep(out: str, res: int) -> str:
-    from .sweep import run as sweep_run
-    from .sweep import build_parser as sweep_parser
-
     path = os.path.join(out, "sweep_rho_omega.png")
     args = sweep_parser(argparse.ArgumentParser()).parse_args(
         [os.path.join(SCENES_DIR, "plane_uniaxial_compress.usda"), "--bake", "--res", str(res), str(res),
@@ -302,8 +278,6 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 def quickstart_face(out: str) -> list[str]:
     """The README quickstart's last command as a user types it, into ``quickstart_face.png``."""
-    from ..render import render
-
     path = os.path.join(out, "quickstart_face.png")
     _cli(render, ["face", "--beauty", "--camera", "eye_corner", "--res", "384", "-o", path])
     return [path]
@@ -321,11 +295,7 @@ def fig7_wrinklemaps(out: str, res: int, spp: int) -> str:
     surprise, the eye corners at the smile, each over its painted mask) and blended by ruga_wrinklemaps from the
     compression along each map's own direction: at surprise and at the smile, the maps alone, the procedural
     folds alone, and both (the maps under the folds)."""
-    from PIL import Image
-
-    from ..author import wrinklemap
-    from ..render import render
-    from ..io.sheet import contact_sheet, save_image
+    from PIL import Image  # Pillow: only where an image is written
 
     regions = os.path.join(DATA_DIR, "ict_face", "ict_face_regions.1001.png")
     maps = {}
@@ -360,9 +330,6 @@ def fig7_wrinklemaps(out: str, res: int, spp: int) -> str:
 
 def _steps(args: argparse.Namespace, out: str, session: Any, wrinkles: Any, scene: str) -> list[tuple[str, Any]]:
     """The demo's figures in order: (what, a function returning the paths it wrote)."""
-    from ..site.paths import available_shaders
-    from ..io.usdmesh import read_stage
-
     k = 2 if args.quick else 1
     frames = [1.0, 4.0, 7.0, 10.0, 13.0, 16.0, 19.0, 22.0, 24.0, 25.0]
     steps: list[tuple[str, Any]] = [
@@ -401,11 +368,6 @@ def _steps(args: argparse.Namespace, out: str, session: Any, wrinkles: Any, scen
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..render.harness import Session
-    from ..contract.interface import ShaderInterface
-    from ..site.paths import build_dir
-    from ..io.usdmesh import read_stage
-
     t0 = time.time()
     out = os.path.abspath(args.out or os.path.join(build_dir(), "demo"))
     os.makedirs(out, exist_ok=True)

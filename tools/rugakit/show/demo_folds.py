@@ -10,9 +10,17 @@ import os
 
 import numpy as np
 
+from ..author.strain import mesh_strain
+from ..contract.interface import ShaderInterface
+from ..contract.presets import load_presets, preset_values
+from ..evaluate.blender_gabor import bake_gabor
+from ..io.sheet import contact_sheet, save_image, to_display
+from ..io.usdmesh import read_stage
+from ..reference.folds import crease_ratio, critical_strain, envelope_cv, wavelength
+from ..reference.motions import COMPRESS_SWEEP, SWEEP_SIDE
+from ..render.harness import Session
 from ..site.paths import SCENES_DIR
 from ..site.progress import note
-from ..contract.presets import preset_values
 from .demo_micro import hillshade
 
 
@@ -20,12 +28,6 @@ def fig6_folds(out: str, res: int) -> str:
     """Baked 5 cm of the compress_sweep plane at 3, 10, 20, 30, 40 % shortening: the skin preset's Gabor option
     against its phasor folds (the default), shaded relief (same light), and one row of the height across the folds
     below each."""
-    from ..render.harness import Session
-    from ..contract.interface import ShaderInterface
-    from ..reference.motions import COMPRESS_SWEEP, SWEEP_SIDE
-    from ..io.sheet import contact_sheet, save_image, to_display
-    from ..io.usdmesh import read_stage
-
     scene = os.path.join(SCENES_DIR, "compress_sweep.usda")
     wr = ShaderInterface.load("ruga_wrinkles")
     session = Session()
@@ -63,16 +65,7 @@ def folds_phasor(out: str, res: int) -> str:
     """The skin preset's phasor folds on the compress_sweep plane shortened 30 %, beside its Gabor option and
     Blender's Gabor Texture on the same patch (its Value, and its Phase through the same crease profile), each as
     shaded relief of the central 5 cm, labelled with the envelope coefficient of variation of the whole 0.2 m
-    bake (folds_ref.envelope_cv). Returns the image's path; prints the four numbers."""
-    from ..evaluate.blender_gabor import bake_gabor
-    from ..reference.folds import critical_strain, crease_ratio, envelope_cv, wavelength
-    from ..render.harness import Session
-    from ..contract.interface import ShaderInterface
-    from ..contract.presets import load_presets
-    from ..reference.motions import SWEEP_SIDE
-    from ..io.sheet import contact_sheet, save_image, to_display
-    from ..io.usdmesh import read_stage
-
+    bake (reference.folds.envelope_cv). Returns the image's path; prints the four numbers."""
     scene = os.path.join(SCENES_DIR, "compress_sweep.usda")
     wr = ShaderInterface.load("ruga_wrinkles")
     skin = load_presets()["skin"]["ruga_wrinkles"]
@@ -107,13 +100,6 @@ def folds_curved(out: str, res: int) -> str:
     follow the rings; the cheek's broad folds with the fine folds' long kernel show the per-triangle steps of the
     compression direction as seams, with the cheek's own isotropic kernel they do not (docs/folds.md). Second row:
     the same with the per-vertex strain of tools/ruga strain (strain_source; continuous strain, curved crests)."""
-    from ..render.harness import Session
-    from ..contract.interface import ShaderInterface
-    from ..contract.presets import load_presets
-    from ..io.sheet import contact_sheet, save_image
-    from ..author.strain import mesh_strain
-    from ..io.usdmesh import read_stage
-
     wr = ShaderInterface.load("ruga_wrinkles")
     session = Session()
     stage = read_stage(os.path.join(SCENES_DIR, "bend_rings.usda"))

@@ -12,8 +12,15 @@ from typing import Any
 
 import numpy as np
 
+from ..contract.interface import ShaderInterface
+from ..contract.presets import load_presets, preset_values
+from ..evaluate import fit_workers
+from ..evaluate.control import CREASES_BRIGHT, SCAN_CAPTURE, load_exemplar
+from ..evaluate.texstats import Capture, Prep, display, load_grey
+from ..io.sheet import contact_sheet, save_image, to_display
+from ..io.usdmesh import read_stage
+from ..render.harness import Session
 from ..site.paths import DATA_DIR, SCENES_DIR
-from ..contract.presets import preset_values
 
 
 def hillshade(h: np.ndarray, pixel: float) -> np.ndarray:
@@ -27,11 +34,6 @@ def hillshade(h: np.ndarray, pixel: float) -> np.ndarray:
 
 def fig3(out: str, res: int) -> str:
     """The composition stages, baked on the compressed plane: each output of the network."""
-    from ..render.harness import Session
-    from ..contract.interface import ShaderInterface
-    from ..io.sheet import contact_sheet, save_image, to_display
-    from ..io.usdmesh import read_stage
-
     session = Session()
     stage = read_stage(os.path.join(SCENES_DIR, "plane_uniaxial_compress.usda"))
     for md in stage.meshes:  # a 1 cm close-up of the compressed patch: folds and pores both visible
@@ -85,11 +87,6 @@ def fig8_micro_strain(out: str, res: int) -> str:
     20 % along x: its height as shaded relief and its bumped normal at ``res`` px (UV space, so the same skin in
     every row), and its in-shader roughness at 0.4 mm texels, where the fine octave is past resolution and goes to
     the bump-to-roughness (one fixed scale for every row)."""
-    from ..render.harness import Session
-    from ..contract.interface import ShaderInterface
-    from ..io.sheet import contact_sheet, save_image, to_display
-    from ..io.usdmesh import read_stage
-
     iface = ShaderInterface.load("ruga_microstructure")
     params = {k: iface.coerce(k, v) for k, v in preset_values(iface, "skin_cheek").items()}
     session = Session()
@@ -131,10 +128,6 @@ def exemplar_sheet(out: str, size: int = 192) -> str:
     the exemplars' 0.12 mm texel (pattern seeds 0, 1, ...), every tile preprocessed alike (the fit's high-pass of
     8 px, standardised) and shown over +-3 standard deviations. The leather roughness maps are shown as the fit
     reads them, height = 1 - roughness (creases low)."""
-    from ..contract.presets import load_presets
-    from ..io.sheet import contact_sheet, save_image
-    from ..evaluate.texstats import Prep
-
     prep = Prep(highpass=8.0, scale=1)
     session, iface = _micro_patch(size)
     presets = load_presets()
@@ -157,10 +150,6 @@ def exemplar_sheet(out: str, size: int = 192) -> str:
 def _micro_patch(size: int) -> tuple[Any, Any]:
     """A renderer session holding a flat ``size`` px patch at the scans' texel, and ruga_microstructure's interface:
     where the microstructure sheets bake their tiles."""
-    from ..evaluate import fit_workers
-    from ..render.harness import Session
-    from ..contract.interface import ShaderInterface
-
     session = Session()
     session.load_stage(fit_workers.patch_stage(size, EXEMPLAR_TEXEL))
     return session, ShaderInterface.load("ruga_microstructure")
@@ -169,9 +158,6 @@ def _micro_patch(size: int) -> tuple[Any, Any]:
 def _exemplar_tiles(files: tuple[str, ...], size: int, prep: Any) -> tuple[list[np.ndarray], list[str]]:
     """The central ``size`` px of each exemplar in data/ as the fit reads it (leather maps negated), preprocessed by
     ``prep`` and shown over +-3 standard deviations, with their labels."""
-    from ..evaluate.control import CREASES_BRIGHT, load_exemplar
-    from ..evaluate.texstats import display
-
     tiles, labels = [], []
     for f in files:
         img = load_exemplar(os.path.join(DATA_DIR, f), f in CREASES_BRIGHT)
@@ -186,8 +172,6 @@ def _preset_tiles(session: Any, iface: Any, params: dict[str, Any], n: int, size
                   name: str, captures: list[tuple[Any, float]] | None = None) -> list[np.ndarray]:
     """micro_height of ``params`` on the session's patch for pattern seeds 0..n-1, preprocessed like the exemplars;
     with ``captures`` (a (texstats.Capture, band) per tile), first recorded as that exemplar was (ruga fit --capture)."""
-    from ..evaluate.texstats import display
-
     tiles = []
     for seed in range(n):
         session.set_shader(iface, {k: iface.coerce(k, v) for k, v in {**params, "seed": seed}.items()})
@@ -201,9 +185,6 @@ def _preset_tiles(session: Any, iface: Any, params: dict[str, Any], n: int, size
 
 def _scan_captures(files: tuple[str, ...]) -> list[tuple[Any, float]]:
     """The skin scans' recording (control.SCAN_CAPTURE) with each file's own band depth, for _preset_tiles."""
-    from ..evaluate.control import SCAN_CAPTURE, load_exemplar
-    from ..evaluate.texstats import Capture
-
     cap = Capture.parse(SCAN_CAPTURE)
     return [(cap, cap.band(load_exemplar(os.path.join(DATA_DIR, f)))) for f in files]
 
@@ -220,10 +201,6 @@ def fit_candidates_sheet(out: str, size: int = 192) -> str:
     """Four skin exemplars, the shipped skin preset (as baked, and as each column's scan would have recorded it: what
     the fit compared) and the skin fits measured but not shipped (REJECTED_FITS), each baked on a ``size`` px patch
     at the scans' texel for pattern seeds 0-3, preprocessed as the fit sees them."""
-    from ..contract.presets import load_presets
-    from ..io.sheet import contact_sheet, save_image
-    from ..evaluate.texstats import Prep
-
     prep = Prep(highpass=8.0, scale=1)
     session, iface = _micro_patch(size)
     shipped = load_presets()["skin"]["ruga_microstructure"]
@@ -245,9 +222,6 @@ def fit_candidates_sheet(out: str, size: int = 192) -> str:
 def _scan_beside_preset(res: int) -> list[np.ndarray]:
     """Fig. 3's last two tiles: 1 cm of the forehead scan and the skin preset's micro_height baked on a flat 1 cm
     patch at the scan's texel (83 px of 0.12 mm), both high-passed and standardised alike, shown at ``res`` px."""
-    from ..contract.presets import load_presets
-    from ..evaluate.texstats import Prep, display, load_grey
-
     n = int(round(0.01 / EXEMPLAR_TEXEL))
     prep = Prep(highpass=8.0, scale=1)
     scan = load_grey(os.path.join(DATA_DIR, SKIN_EXEMPLARS[0]))

@@ -23,7 +23,12 @@ import os
 import sys
 from typing import Any
 
+import numpy as np
+
+from ..contract.presets import load_presets
+from ..io.sheet import contact_sheet, display_data, save_image, to_display
 from ..render.bake import add_common_arguments, prepare
+from ..render.harness import Session
 from ..site.errors import RugaError
 from .sweep import parse_axis
 
@@ -74,8 +79,6 @@ def fmt(v: float) -> str:
 
 def presets_for(spec: str | None, shader: str) -> list[str]:
     """The preset names a ``--preset`` value selects."""
-    from ..contract.presets import load_presets
-
     presets = load_presets()
     if spec in (None, "", "all"):
         names = [n for n, p in presets.items() if shader in p]
@@ -91,7 +94,6 @@ def presets_for(spec: str | None, shader: str) -> list[str]:
 
 def top_camera(stage: Any, field: float) -> dict:
     """A camera above the middle of the meshes' bounding box, looking down -Z, framing ``field`` units."""
-    import numpy as np
 
     pts = np.concatenate([np.asarray(md.points, dtype=np.float64).reshape(-1, 3) for md in stage.meshes])
     lo, hi = np.nanmin(pts, 0), np.nanmax(pts, 0)
@@ -105,7 +107,6 @@ def top_camera(stage: Any, field: float) -> dict:
 
 def shade(normals: Any) -> Any:
     """Lambert shading of unit normals under LIGHT, as (H, W, 1) data in [0, 1]."""
-    import numpy as np
 
     light = np.asarray(LIGHT) / np.linalg.norm(LIGHT)
     return np.clip((np.nan_to_num(normals[..., :3]) * light).sum(-1, keepdims=True), 0.0, 1.0)
@@ -139,17 +140,12 @@ def sheet_tiles(args: argparse.Namespace, session: Any, iface: Any, params: dict
 
 def display(tiles: list[Any], output: str, scale: float | None) -> tuple[list[Any], str]:
     """uint8 tiles and a note for the title: shaded normals, or data scaled like ``ruga sweep``."""
-    from ..io.sheet import display_data, to_display
-
     if output == "bump_normal":
         return [to_display(shade(t), 1.0) for t in tiles], "shaded"
     return display_data(tiles, scale)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..render.harness import Session
-    from ..io.sheet import contact_sheet, save_image
-
     if not args.out.lower().endswith(".png"):
         raise RugaError(f"-o {args.out}: the contact sheet is a .png")
     if min(args.res) < 1 or max(args.res) > 4096:

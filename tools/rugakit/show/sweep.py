@@ -19,10 +19,14 @@ import os
 import shutil
 from typing import Any
 
+from ..io.exr import read_exr, write_exr
+from ..io.sheet import contact_sheet, display_data, save_image
+from ..io.usdmesh import read_stage
 from ..render.bake import add_common_arguments, add_res_argument, check_output_dir, parse_res, prepare, warn_unread
 from ..render.camera import add_camera_arguments, apply_camera
+from ..render.harness import Session
+from ..render.process import run_task
 from ..site.errors import RugaError
-from ..io.exr import read_exr, write_exr
 from ..site.progress import note, track
 
 
@@ -105,9 +109,6 @@ class TileRenderer:
     a cluster worker."""
 
     def __init__(self, task: dict[str, Any]) -> None:
-        from ..render.harness import Session
-        from ..io.usdmesh import read_stage
-
         args = task["args"]
         stage = read_stage(task["scene"], args.frame)
         self.session = Session(threads=args.threads, quiet=not args.verbose)
@@ -126,8 +127,6 @@ class TileRenderer:
 
 def sweep_task(task: dict[str, Any]) -> dict[str, Any]:
     """One tile in a cluster worker; the worker keeps its session for the next tile of the same sweep."""
-    from ..render.process import run_task
-
     setup = {k: v for k, v in vars(task["args"]).items() if k not in ("layers", "x", "y")}
     key = json.dumps([task["scene"], task["res"], setup], sort_keys=True, default=str)
     run_task("sweep", key, lambda: TileRenderer(task), lambda renderer: renderer.render(task))
@@ -137,7 +136,7 @@ def sweep_task(task: dict[str, Any]) -> dict[str, Any]:
 def _sweep_on_cluster(address: str, todo: list[dict[str, Any]]) -> None:
     """The tiles on the scheduler at ``address``, with a progress bar here."""
     # distributed is imported here, not at the top: a local sweep does not pay for starting it
-    from ..render import cluster
+    from ..render import cluster  # Dask: only with --scheduler
 
     try:
         with cluster.DaskPool(address) as pool:
@@ -149,8 +148,6 @@ def _sweep_on_cluster(address: str, todo: list[dict[str, Any]]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..io.sheet import contact_sheet, display_data, save_image
-
     if not args.out.lower().endswith(".png"):
         raise RugaError(f"-o {args.out}: the contact sheet is a .png")
     check_output_dir(args.out)

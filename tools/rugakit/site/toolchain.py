@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 from typing import Any
@@ -72,8 +73,6 @@ def upstream_shader_dir() -> str | None:
 
 def version(tool: str) -> str:
     """The OSL version of an upstream tool, from its ``--help`` (oslc has no ``--version``)."""
-    import re
-
     path = find_tool(tool)
     if path is None:
         raise RugaError(f"no upstream {tool} (see README: building with upstream OSL)")

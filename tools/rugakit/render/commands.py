@@ -1,0 +1,52 @@
+# SPDX-License-Identifier: BSD-3-Clause
+# Copyright Contributors to the Ruga Project.
+"""Commands of ``tools/ruga`` run in one kept process (rugakit.worker) instead of one process each: what the shader
+tests' runner and ``ruga regress`` bake through, paying Python's and Blender's start-up once."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+from ..site.paths import REPO_ROOT, build_dir
+
+
+class CommandWorker:
+    """The caller's side of a worker process: :meth:`run` is ``subprocess.run(["tools/ruga", *argv])`` with its
+    output captured, run in the kept process. A process that dies (a crash of Blender itself) answers its command
+    with its exit status and the end of its output, and the next command starts a fresh one."""
+
+    def __init__(self) -> None:
+        self._proc: subprocess.Popen | None = None
+
+    def _start(self) -> subprocess.Popen:
+        env = dict(os.environ, RUGA_BUILD_DIR=build_dir(),
+                   PYTHONPATH=os.pathsep.join(filter(None, [os.path.join(REPO_ROOT, "tools"),
+                                                            os.environ.get("PYTHONPATH")])))
+        return subprocess.Popen([sys.executable, "-m", "rugakit.worker"], stdin=subprocess.PIPE,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+
+    def run(self, argv: list[str]) -> subprocess.CompletedProcess:
+        if self._proc is None or self._proc.poll() is not None:
+            self._proc = self._start()
+        proc = self._proc
+        try:
+            proc.stdin.write(json.dumps(argv) + "\n")
+            proc.stdin.flush()
+            answer = proc.stdout.readline()
+        except BrokenPipeError:
+            answer = ""
+        if not answer:  # the process died on this command
+            err = proc.stderr.read() if proc.stderr else ""
+            self._proc = None
+            return subprocess.CompletedProcess(argv, proc.wait() or -1, "", f"the ruga worker died: {err[-4000:]}")
+        a = json.loads(answer)
+        return subprocess.CompletedProcess(argv, a["returncode"], a["stdout"], a["stderr"])
+
+    def close(self) -> None:
+        if self._proc is not None and self._proc.poll() is None:
+            self._proc.stdin.close()
+            self._proc.wait()
+        self._proc = None

@@ -29,7 +29,6 @@ renamed into place. Painting a different head by hand: keep the channel meaning 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from typing import Any
 

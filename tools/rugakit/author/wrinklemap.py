@@ -18,7 +18,6 @@ import math
 import os
 import sys
 import tempfile
-from typing import Any
 
 import numpy as np
 

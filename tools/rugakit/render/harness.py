@@ -22,25 +22,23 @@ outputs under OSL. Everything here runs inside one process, so many bakes share 
 
 from __future__ import annotations
 
-import math
 import os
 import sys
-import tempfile
 from typing import Any
 
 import numpy as np
 
 from ..contract.interface import COVERAGE, ShaderInterface
 from ..contract.wiring import PRIMVAR_INPUTS
-from ..io.exr import read_exr
 from ..io.udim import udim_offset
 from ..site.errors import RugaError
 from ..site.fdio import silenced
-from .beauty import BeautyMixin, neutral_view
+from .blendmesh import blender_matrix, finite, set_strain, set_vectors, vectors_of, verts_of
 from .process import check_interrupt, python_sigint
 from .scriptnode import BINDINGS, script_node
+from .views import ViewMixin, neutral_view
 
-class Session(BeautyMixin):
+class Session(ViewMixin):
     """One Blender/Cycles session: build a scene from USD once, then bake or render any number of outputs.
 
     Blender has one global data state: creating a Session resets it, so one process uses one Session at a time
@@ -117,19 +115,19 @@ class Session(BeautyMixin):
                 print(f"ruga: note: mesh {md.path}: subdivisionScheme '{scheme}' rendered as its cage", file=sys.stderr)
             if scheme != "catmullClark":
                 me = self._cage_mesh(f"mesh{i}", md, md.points)
-                _set_vectors(me.attributes.new(self.rest_attribute, "FLOAT_VECTOR", "POINT"), md.rest)
+                set_vectors(me.attributes.new(self.rest_attribute, "FLOAT_VECTOR", "POINT"), md.rest)
                 self._cages.append((None, None))
             else:
                 cage_def = self._subdiv_cage(f"cage_def{i}", md, md.points)
                 cage_rest = self._subdiv_cage(f"cage_rest{i}", md, md.rest)
                 me = self._evaluated(cage_def)
                 rest_me = self._evaluated(cage_rest)
-                rest = _verts_of(rest_me)
+                rest = verts_of(rest_me)
                 bpy.data.meshes.remove(rest_me)
-                _set_vectors(me.attributes.new(self.rest_attribute, "FLOAT_VECTOR", "POINT"), rest)
+                set_vectors(me.attributes.new(self.rest_attribute, "FLOAT_VECTOR", "POINT"), rest)
                 self._cages.append((cage_def, cage_rest))
             ob = bpy.data.objects.new(f"ruga_mesh{i}", me)
-            ob.matrix_world = _blender_matrix(md.transform)
+            ob.matrix_world = blender_matrix(md.transform)
             self.scene.collection.objects.link(ob)
             self.objects.append(ob)
 
@@ -139,7 +137,7 @@ class Session(BeautyMixin):
         counts = np.asarray(md.face_counts, dtype=np.int64)
         indices = np.asarray(md.face_indices, dtype=np.int64)
         me.vertices.add(len(points))
-        me.vertices.foreach_set("co", _finite(points).astype(np.float32).ravel())
+        me.vertices.foreach_set("co", finite(points).astype(np.float32).ravel())
         me.loops.add(len(indices))
         me.loops.foreach_set("vertex_index", indices.astype(np.int32))
         me.polygons.add(len(counts))
@@ -150,8 +148,8 @@ class Session(BeautyMixin):
         st = np.asarray(md.st, dtype=np.float64)[np.asarray(md.st_indices, dtype=np.int64)]
         uv.data.foreach_set("uv", np.nan_to_num(st).astype(np.float32).ravel())
         for mname, values in md.masks.items():  # painted masks: point attributes, subdivided like P
-            me.attributes.new(mname, "FLOAT", "POINT").data.foreach_set("value", _finite(values).astype(np.float32))
-        _set_strain(me, md)
+            me.attributes.new(mname, "FLOAT", "POINT").data.foreach_set("value", finite(values).astype(np.float32))
+        set_strain(me, md)
         me.update(calc_edges=True)
         me.validate(verbose=False, clean_customdata=False)
         return me
@@ -179,19 +177,19 @@ class Session(BeautyMixin):
     def set_points(self, stage: Any) -> None:
         """Move the vertices to another frame's deformed pose (same topology; the rest pose stays)."""
         for ob, (cage_def, _), md in zip(self.objects, self._cages, stage.meshes):
-            ob.matrix_world = _blender_matrix(md.transform)
+            ob.matrix_world = blender_matrix(md.transform)
             target = cage_def if cage_def is not None else ob
             if len(md.points) != len(target.data.vertices):
                 raise RugaError(f"mesh {md.path}: point count changes over time "
                                 f"({len(target.data.vertices)} -> {len(md.points)})")
-            target.data.vertices.foreach_set("co", _finite(md.points).astype(np.float32).ravel())
-            _set_strain(target.data, md)
+            target.data.vertices.foreach_set("co", finite(md.points).astype(np.float32).ravel())
+            set_strain(target.data, md)
             target.data.update()
             if cage_def is not None:
                 sub = self._evaluated(cage_def)
-                ob.data.vertices.foreach_set("co", _verts_of(sub).astype(np.float32).ravel())
+                ob.data.vertices.foreach_set("co", verts_of(sub).astype(np.float32).ravel())
                 for name in md.strain:  # the subdivided strain, as P
-                    _set_vectors(ob.data.attributes[name], _vectors_of(sub.attributes[name]))
+                    set_vectors(ob.data.attributes[name], vectors_of(sub.attributes[name]))
                 ob.data.update()
                 self.bpy.data.meshes.remove(sub)
 
@@ -322,126 +320,3 @@ class Session(BeautyMixin):
         return np.ascontiguousarray(np.where(covered, rgba[..., :chans], 0.0))
 
     # ---------------------------------------------------------------------------------------- render
-    def set_camera(self, camera: dict | None, width: int, height: int) -> None:
-        """Use the USD camera (or frame the meshes' bounding box from +Z when there is none)."""
-        bpy = self.bpy
-        sc = self.scene
-        sc.render.resolution_x, sc.render.resolution_y = width, height
-        sc.render.resolution_percentage = 100
-        cam_data = bpy.data.cameras.new("ruga_camera")
-        cam = bpy.data.objects.new("ruga_camera", cam_data)
-        sc.collection.objects.link(cam)
-        sc.camera = cam
-        sc.render.use_border = sc.render.use_crop_to_border = False
-        if camera:
-            m = np.asarray(camera["transform"], dtype=np.float64).T  # USD row vectors -> column vectors
-            from mathutils import Matrix  # Blender: loaded when a session starts
-
-            cam.matrix_world = Matrix([list(r) for r in m])  # a plain nested list would be read column-major
-            # USD authors focal length and aperture in the same (arbitrary) unit: only their ratio matters
-            focal = float(camera.get("focal_length") or 50.0)
-            aperture = float(camera.get("horizontal_aperture") or 36.0)
-            cam_data.sensor_fit = "HORIZONTAL"
-            cam_data.sensor_width = 36.0
-            cam_data.lens = 36.0 * focal / aperture
-            if camera.get("projection") == "orthographic":  # apertures in tenths of a scene unit (UsdGeomCamera)
-                cam_data.type, cam_data.ortho_scale = "ORTHO", aperture / 10.0
-            near, far = camera.get("clipping_range") or (0.001, 1000.0)
-            cam_data.clip_start, cam_data.clip_end = float(near), float(far)
-        else:
-            pts = np.concatenate([_world_verts(ob) for ob in self.objects])
-            lo, hi = pts.min(0), pts.max(0)
-            centre, size = (lo + hi) / 2, float(np.max(hi - lo)) or 1.0
-            cam_data.lens, cam_data.sensor_width = 50.0, 36.0
-            dist = size * 1.2 * 50.0 / 36.0 + (hi[2] - lo[2])
-            cam.location = (centre[0], centre[1], hi[2] + dist)
-            cam.rotation_euler = (0.0, 0.0, 0.0)
-            cam_data.clip_start, cam_data.clip_end = dist * 1e-3, dist * 10 + size * 10
-
-    def frame_camera(self, fov: float | None = None, ortho: float | None = None,
-                     crop: tuple[float, float, float, float] | None = None) -> None:
-        """Adjust the current camera: ``fov`` a horizontal field of view in degrees (perspective), ``ortho`` an
-        orthographic view ``ortho`` scene units wide, ``crop`` the region (x0, y0, x1, y1) of the frame, in
-        fractions from the top-left corner, rendered at the full frame's pixel scale (the image is that region)."""
-        cam, r = self.scene.camera.data, self.scene.render
-        if fov is not None:
-            cam.type, cam.sensor_fit = "PERSP", "HORIZONTAL"
-            cam.lens = 0.5 * cam.sensor_width / math.tan(math.radians(fov) / 2)
-        if ortho is not None:
-            cam.type, cam.ortho_scale = "ORTHO", ortho
-        if crop is not None:
-            x0, y0, x1, y1 = crop
-            r.use_border = r.use_crop_to_border = True
-            r.border_min_x, r.border_max_x = x0, x1
-            r.border_min_y, r.border_max_y = 1.0 - y1, 1.0 - y0  # Blender's border counts from the bottom
-
-    def render_output(self, output: str, width: int, height: int, spp: int = 1) -> np.ndarray:
-        """Render one output through the camera as data; return (H, W, C) float32, row 0 at the top."""
-        bpy = self.bpy
-        self._iface.check_output(output)
-        self._route(output)
-        sc = self.scene
-        sc.cycles.samples = spp
-        # data renders use a one-pixel box filter: each pixel is the mean of the output over its own area
-        sc.cycles.pixel_filter_type = "BOX"
-        sc.cycles.filter_width = 1.0
-        sc.render.film_transparent = True
-        sc.render.image_settings.file_format = "OPEN_EXR"
-        sc.render.image_settings.color_depth = "32"
-        with silenced(self.quiet):
-            bpy.ops.render.render(write_still=False)
-        check_interrupt()
-        result = bpy.data.images["Render Result"]
-        # Reading Render Result pixels needs a viewer node; save to a temp EXR and read it back instead.
-
-        with tempfile.TemporaryDirectory(prefix="ruga-render-") as tmp:
-            path = os.path.join(tmp, "r.exr")
-            result.save_render(path, scene=sc)
-            data = read_exr(path)
-        chans = 1 if output == COVERAGE or self._iface.channels(output) == 1 else 3
-        return np.ascontiguousarray(data[..., :chans])
-
-
-def _world_verts(ob: Any) -> np.ndarray:
-    """The object's vertices in world space."""
-    m = np.array(ob.matrix_world, dtype=np.float64)  # column vectors
-    v = _verts_of(ob.data)
-    return v @ m[:3, :3].T + m[:3, 3]
-
-
-def _blender_matrix(m: np.ndarray) -> Any:
-    """A USD row-vector 4x4 transform as a Blender (column-vector) Matrix."""
-    from mathutils import Matrix  # Blender: loaded when a session starts
-
-    t = np.asarray(m, dtype=np.float64).T
-    return Matrix([list(map(float, r)) for r in t])
-
-
-def _verts_of(me: Any) -> np.ndarray:
-    co = np.empty(len(me.vertices) * 3, np.float32)
-    me.vertices.foreach_get("co", co)
-    return co.reshape(-1, 3).astype(np.float64)
-
-
-def _finite(a: np.ndarray) -> np.ndarray:
-    """Non-finite coordinates cannot enter Blender's mesh: NaN -> 0, inf -> +-1e30 (the shaders see them)."""
-    return np.nan_to_num(np.asarray(a, dtype=np.float64), nan=0.0, posinf=1e30, neginf=-1e30)
-
-
-def _set_vectors(attribute: Any, values: np.ndarray) -> None:
-    attribute.data.foreach_set("vector", _finite(values).astype(np.float32).ravel())
-
-
-def _vectors_of(attribute: Any) -> np.ndarray:
-    """(N,3) values of a FLOAT_VECTOR attribute."""
-    out = np.empty(len(attribute.data) * 3, np.float32)
-    attribute.data.foreach_get("vector", out)
-    return out.reshape(-1, 3).astype(np.float64)
-
-
-def _set_strain(me: Any, md: Any) -> None:
-    """The mesh's per-vertex strain primvars (MeshData.strain, when authored) as point attributes of the same names,
-    created or updated; script_node binds them to the ruga_wrinkles inputs of those names."""
-    for name, values in md.strain.items():
-        attr = me.attributes.get(name) or me.attributes.new(name, "FLOAT_VECTOR", "POINT")
-        _set_vectors(attr, values)

@@ -1,18 +1,20 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""Lit renders of a harness session: the Ruga network into a Principled BSDF under studio lighting, through a
-camera (the beauty images of ``ruga render --beauty`` and the demo)."""
+"""What a harness session renders through a camera: the USD camera (or a framing of the meshes), an output as data
+(``ruga render``), and lit renders of the Ruga network into a Principled BSDF under studio lighting (the beauty
+images of ``ruga render --beauty`` and the demo)."""
 
 from __future__ import annotations
 
 import glob
+import math
 import os
 import tempfile
 from typing import Any
 
 import numpy as np
 
-from ..contract.interface import ShaderInterface
+from ..contract.interface import COVERAGE, ShaderInterface
 from ..contract.network import MATERIAL_SOCKETS
 from ..contract.wiring import connect_principled, link_layers, set_principled
 from ..io.atomic import atomic_output
@@ -20,11 +22,13 @@ from ..io.exr import read_exr
 from ..site.bpyenv import bpy_package_dir
 from ..site.errors import RugaError
 from ..site.fdio import silenced
+from .blendmesh import world_verts
 from .process import check_interrupt
 from .scriptnode import script_node
 
-class BeautyMixin:
-    """Lit renders: the Ruga network (wrinkles -> microstructure) into a Principled BSDF, studio lighting."""
+class ViewMixin:
+    """A session's renders through a camera: data renders of one output and lit renders of the Ruga network
+    (wrinkles -> microstructure) into a Principled BSDF under studio lighting."""
 
     def set_beauty(self, layers: list[tuple[ShaderInterface, dict[str, Any]]], material: dict[str, Any],
                    environment: str = "studio.exr", env_strength: float = 0.6, sun_strength: float = 2.5,
@@ -138,6 +142,84 @@ class BeautyMixin:
         neutral_view(sc)
         sc.cycles.use_denoising = False
         return data
+
+    def set_camera(self, camera: dict | None, width: int, height: int) -> None:
+        """Use the USD camera (or frame the meshes' bounding box from +Z when there is none)."""
+        bpy = self.bpy
+        sc = self.scene
+        sc.render.resolution_x, sc.render.resolution_y = width, height
+        sc.render.resolution_percentage = 100
+        cam_data = bpy.data.cameras.new("ruga_camera")
+        cam = bpy.data.objects.new("ruga_camera", cam_data)
+        sc.collection.objects.link(cam)
+        sc.camera = cam
+        sc.render.use_border = sc.render.use_crop_to_border = False
+        if camera:
+            m = np.asarray(camera["transform"], dtype=np.float64).T  # USD row vectors -> column vectors
+            from mathutils import Matrix  # Blender: loaded when a session starts
+
+            cam.matrix_world = Matrix([list(r) for r in m])  # a plain nested list would be read column-major
+            # USD authors focal length and aperture in the same (arbitrary) unit: only their ratio matters
+            focal = float(camera.get("focal_length") or 50.0)
+            aperture = float(camera.get("horizontal_aperture") or 36.0)
+            cam_data.sensor_fit = "HORIZONTAL"
+            cam_data.sensor_width = 36.0
+            cam_data.lens = 36.0 * focal / aperture
+            if camera.get("projection") == "orthographic":  # apertures in tenths of a scene unit (UsdGeomCamera)
+                cam_data.type, cam_data.ortho_scale = "ORTHO", aperture / 10.0
+            near, far = camera.get("clipping_range") or (0.001, 1000.0)
+            cam_data.clip_start, cam_data.clip_end = float(near), float(far)
+        else:
+            pts = np.concatenate([world_verts(ob) for ob in self.objects])
+            lo, hi = pts.min(0), pts.max(0)
+            centre, size = (lo + hi) / 2, float(np.max(hi - lo)) or 1.0
+            cam_data.lens, cam_data.sensor_width = 50.0, 36.0
+            dist = size * 1.2 * 50.0 / 36.0 + (hi[2] - lo[2])
+            cam.location = (centre[0], centre[1], hi[2] + dist)
+            cam.rotation_euler = (0.0, 0.0, 0.0)
+            cam_data.clip_start, cam_data.clip_end = dist * 1e-3, dist * 10 + size * 10
+
+    def frame_camera(self, fov: float | None = None, ortho: float | None = None,
+                     crop: tuple[float, float, float, float] | None = None) -> None:
+        """Adjust the current camera: ``fov`` a horizontal field of view in degrees (perspective), ``ortho`` an
+        orthographic view ``ortho`` scene units wide, ``crop`` the region (x0, y0, x1, y1) of the frame, in
+        fractions from the top-left corner, rendered at the full frame's pixel scale (the image is that region)."""
+        cam, r = self.scene.camera.data, self.scene.render
+        if fov is not None:
+            cam.type, cam.sensor_fit = "PERSP", "HORIZONTAL"
+            cam.lens = 0.5 * cam.sensor_width / math.tan(math.radians(fov) / 2)
+        if ortho is not None:
+            cam.type, cam.ortho_scale = "ORTHO", ortho
+        if crop is not None:
+            x0, y0, x1, y1 = crop
+            r.use_border = r.use_crop_to_border = True
+            r.border_min_x, r.border_max_x = x0, x1
+            r.border_min_y, r.border_max_y = 1.0 - y1, 1.0 - y0  # Blender's border counts from the bottom
+
+    def render_output(self, output: str, width: int, height: int, spp: int = 1) -> np.ndarray:
+        """Render one output through the camera as data; return (H, W, C) float32, row 0 at the top."""
+        bpy = self.bpy
+        self._iface.check_output(output)
+        self._route(output)
+        sc = self.scene
+        sc.cycles.samples = spp
+        # data renders use a one-pixel box filter: each pixel is the mean of the output over its own area
+        sc.cycles.pixel_filter_type = "BOX"
+        sc.cycles.filter_width = 1.0
+        sc.render.film_transparent = True
+        sc.render.image_settings.file_format = "OPEN_EXR"
+        sc.render.image_settings.color_depth = "32"
+        with silenced(self.quiet):
+            bpy.ops.render.render(write_still=False)
+        check_interrupt()
+        result = bpy.data.images["Render Result"]
+        # Reading Render Result pixels needs a viewer node; save to a temp EXR and read it back instead.
+        with tempfile.TemporaryDirectory(prefix="ruga-render-") as tmp:
+            path = os.path.join(tmp, "r.exr")
+            result.save_render(path, scene=sc)
+            data = read_exr(path)
+        chans = 1 if output == COVERAGE or self._iface.channels(output) == 1 else 3
+        return np.ascontiguousarray(data[..., :chans])
 
 
 def neutral_view(sc: Any) -> None:

@@ -3,7 +3,7 @@
 """Binding proofs: the same deformation, delivered every way a host delivers it, gives the same
 strain as the plain scene (and the closed form), and zero strain at rest.
 
-References: scenes.plane_analytic (closed-form principal stretches of the affine planes) and the plain,
+References: reference.motions.plane_analytic (closed-form principal stretches of the affine planes) and the plain,
 untransformed bake. Tolerance 1e-4 on strains (the issue's), 0.5 degree on directions.
 """
 

@@ -2,7 +2,7 @@
 # Copyright Contributors to the Ruga Project.
 """Per-vertex strain: ruga_wrinkles with the Green-Lagrange primvars of tools/ruga strain (strain_source).
 
-References: the closed-form principal stretches of the affine planes (scenes.plane_analytic), the rings of
+References: the closed-form principal stretches of the affine planes (reference.motions.plane_analytic), the rings of
 bend_rings (the compression is radial about a point below the plane, scenes.bend_deform) with the
 film-on-foundation wavelength (rugakit.reference.folds), and rugakit.reference.folds.facet_seams for the jumps at triangle edges.
 """

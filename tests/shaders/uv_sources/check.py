@@ -3,7 +3,7 @@
 """UV sources on testshade, on the grid of plane_uniaxial_compress (the rest sheet shortened to 0.7 along x).
 There st = 10 (u, v) (testshade's u, v span the deformed 0.07 x 0.1 sheet): the st parameter, the s/t user
 data (u, v) and u, v differ by a scale and a shift of the UV layout, which the intrinsic strain does not see.
-So every source must give the closed form (scenes.plane_analytic: principal stretches 1 and 0.7) and agree with
+So every source must give the closed form (reference.motions.plane_analytic: principal stretches 1 and 0.7) and agree with
 the others within float rounding.
 """
 

@@ -1,51 +1,26 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Copyright Contributors to the Ruga Project.
 //
-// The microstructure's strain response (ruga_microstructure, include/ruga/shaders/microstructure.h). Skin's
-// microstructure is not static: scanned in vivo at 10 um while stretched and compressed, stretched skin grows
-// smoother and shinier and compressed skin rougher, its displacement blurring along a stretch and sharpening
-// across a compression (Nagano et al. 2015, "Skin Microstructure Deformation with Displacement Map
-// Convolution", ACM TOG 34(4) 109); per furrow, those across the stress grow "wider and shallower when stretched,
-// deeper and narrower when compressed" (Disney Research, "Fast Dynamic Facial Wrinkles", 2024). The pattern
-// lives on Pref, so it already stretches with the surface; this is the tissue's own answer on top of that.
-//
-// Per furrow. A furrow of Eq. 6 is a band {f_i - f_j < sigma_t} whose normal on the rest surface is the Worley
-// gradient n = grad(f_i - f_j) (on a Euclidean furrow, the line between the two cells' feature points). The
-// rest surface's stretch across it, with the principal stretches sigma1 >= sigma2 along e1, e2 (strain.h,
-// Eq. 3-5; e1, e2 orthonormal on the rest surface) and c = n.e1, s = n.e2, is
-//     lambda_n^2 = (sigma1^2 c^2 + sigma2^2 s^2) / (c^2 + s^2),     eps_n = lambda_n - 1,
-// the normal strain across the furrow (the strain tensor projected on its normal). Depth and width scale as
-//     D = exp(-k eps_n),   W = 1/D = exp(k eps_n),
-// so a furrow keeps its cross-section (D W = 1: the tissue in it is neither made nor lost, it opens or closes),
-// its slopes (depth over width) scale as D/W = exp(-2 k eps_n), and the pattern's mean, which a footprint that
-// spans the cells shows (worley.h), is unchanged to first order in sigma_t. Each step of Eq. 6 is widened,
-// s(W sigma_t, x), and the relief deepened where the furrows are: with eta's furrow mask 1 - C (C the
-// octaves' cascade of Eq. 6, in [0, 1]) the cells become
-//     eta' = S1 C - (D_eff - 1)(1 - C),   D_eff - 1 = sum_i w_i (D_i - 1) / sum_i w_i,   w_i = g_k (1 - s_i),
-// over the steps s_i of every resolved octave k (depth g_k, less its faded share f_k), and a faded octave's
-// share g_k f_k (1 - mean_k) of the deficit with D = 1: the plateaus stay at S1, a lone furrow's floor moves
-// from 0 to 1 - D, where furrows cross each weighs by how much of the floor it makes, and the faded mean is kept.
-// Below RUGA_FURROW_MIN_WEIGHT of weight (a plateau: 1 - C is as small) the ratio is rounding and is not taken. Scaling the mask's depth
-// instead of each step keeps Eq. 6's product of steps in [0, 1]: a step taken below 0 would flip the sign of
-// the product where two deepened furrows cross.
-// k is the shader's Furrow Strain Gain (presets.json gives each material's and its source). D and W vary with
-// the strain only, slowly beside a furrow's width, and are held constant in the derivatives (as the flattening
-// under the folds is). eps_n is clamped to [-0.5, 1]. At rest the eigen solve leaves rounding of about 1e-7 in
-// the stretches: strains within RUGA_FURROW_DEADBAND of zero are none, and the deadband is subtracted beyond
-// it, so the response is continuous in the strain and the static pattern is kept bit for bit at rest.
-//
-// Unresolved slopes (bump-to-roughness, docs/b2r.md). Over furrows of every orientation theta in the
-// principal frame, the slope covariance of the static pattern, v I, becomes v M with
-//     M = 2 <exp(-4 k eps(theta)) n n^T>_theta = diag(m1, m2) in (e1, e2)
-// (the cross term cancels between theta and -theta), by the midpoint rule over RUGA_FURROW_ORIENTATIONS
-// orientations in [0, pi). Stretched skin's roughness falls, compressed skin's rises.
+// The microstructure's strain response (ruga_microstructure, include/ruga/body/microstructure.h): furrows grow
+// deeper and narrower where the skin compresses across them, shallower and wider where it stretches (Nagano et al.
+// 2015, "Skin Microstructure Deformation with Displacement Map Convolution", ACM TOG 34(4) 109; Disney Research,
+// "Fast Dynamic Facial Wrinkles", 2024), on top of the stretch the pattern on Pref already undergoes. Derived in
+// docs/derivations/micro-strain.md; what the code does:
+//  - the normal strain across a furrow of normal n (the Worley gradient of its pair, Eq. 6), from the principal
+//    stretches sigma1, sigma2 along e1, e2 (deform/strain.h, Eq. 3-5), c = n.e1, s = n.e2:
+//        lambda_n^2 = (sigma1^2 c^2 + sigma2^2 s^2) / (c^2 + s^2),   eps_n = lambda_n - 1 (deadband, clamped)
+//  - depth D = exp(-k eps_n) and width W = 1/D (the cross-section kept), k the Furrow Strain Gain: each step of
+//    Eq. 6 widened by W, and the furrow mask 1 - C deepened by the steps' weighted D_eff - 1;
+//  - the unresolved slope covariance v I becomes v M, M = 2 <exp(-4 k eps(theta)) n n^T>_theta in (e1, e2), by the
+//    midpoint rule over RUGA_FURROW_ORIENTATIONS orientations.
+// At rest (strains within RUGA_FURROW_DEADBAND) the pattern is exactly the static one.
 
 #ifndef RUGA_DEFORM_FURROWS_H
 #define RUGA_DEFORM_FURROWS_H
 
+#include "ruga/core/sym2.h"
 #include "ruga/deform/strain.h"
 #include "ruga/filter/aastep.h"
-#include "ruga/math/sym2.h"
 
 #define RUGA_FURROW_DEADBAND 1e-6
 #define RUGA_FURROW_ORIENTATIONS 8

@@ -6,7 +6,7 @@
 #ifndef RUGA_DEFORM_METRIC_H
 #define RUGA_DEFORM_METRIC_H
 
-#include "ruga/math/sym2.h"
+#include "ruga/core/sym2.h"
 
 // Relative threshold below which the screen-to-UV system is treated as singular. It compares the determinant
 // with the product of the column lengths (|sin| of the angle between the columns), so it does not depend on

@@ -19,10 +19,10 @@
 #ifndef RUGA_DEFORM_STRAIN_H
 #define RUGA_DEFORM_STRAIN_H
 
+#include "ruga/core/sym2.h"
 #include "ruga/deform/metric.h"
-#include "ruga/math/sym2.h"
 
-// strain_model and strain_measure codes, in the order of their options (ruga/util/enum.h)
+// strain_model and strain_measure codes, in the order of their options (ruga/core/enum.h)
 #define RUGA_MODEL_INTRINSIC 0
 #define RUGA_MODEL_PAPER 1
 #define RUGA_MEASURE_CAUCHY_GREEN 0

@@ -11,8 +11,8 @@
 #ifndef RUGA_NOISE_FBM_H
 #define RUGA_NOISE_FBM_H
 
+#include "ruga/core/hash.h"
 #include "ruga/filter/footprint.h"
-#include "ruga/noise/hash.h"
 
 #define RUGA_FBM_MAX_OCTAVES 8
 

@@ -1,47 +1,15 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Copyright Contributors to the Ruga Project.
 //
-// Fold morphology of the Gabor fold field: the crease profile that turns a near-sinusoidal wrinkle field into narrow
-// valleys between broad crests as the compression grows, with its exact derivative.
-//
-// Why a profile map. A stiff film on a soft foundation buckles first into a sinusoid (Allen 1969; Chen &
-// Hutchinson 2004); compressed further the profile loses its up-down symmetry: the valleys narrow and deepen
-// while the crests broaden (period doubling and the wrinkle-to-fold transition: Brau et al. 2011, Nature
-// Phys. 7, 56; Pocivavsek et al. 2008, Science 320, 912; creases: Hohlfeld & Mahadevan 2011, PRL 106,
-// 105702; Jin, Auguste, Hayward & Suo 2015, J. Appl. Mech. 82, 061008). Real skin lines show the same
-// shape: negative height skewness (narrow dark valleys). A monotone, concave map y(n) of the unit-variance
-// Gabor field n does exactly this and keeps every crest where it was (same zero set ordering, same
-// orientation, same wavelength): it compresses the positive lobes and stretches the negative ones.
-//
-//     y(n) = (n - s (sqrt(1 + n^2) - C1)) / S(s),        0 <= s < 1
-//     y'(n) = (1 - s n / sqrt(1 + n^2)) / S(s)  >  (1 - s) / S(s) > 0      (monotone)
-//     y''(n) = -s / ((1 + n^2)^(3/2) S(s))  <  0                           (concave: narrow valleys)
-//
-// For n ~ N(0, 1) (the Gabor field is near-Gaussian for 8+ impulses per kernel; Lagae et al. 2009, Sec. 3):
-//     C1 = E[sqrt(1 + n^2)] = 1.3545308  (Gauss-Hermite, 200 nodes: tools/rugakit/reference/folds.py)
-// so E[y] = 0, and as n and sqrt(1 + n^2) - C1 are uncorrelated (odd times even),
-//     Var[y] S^2 = 1 + s^2 (E[1 + n^2] - C1^2) = 1 + s^2 (2 - C1^2),  S(s) = sqrt(1 + 0.1652463 s^2)
-// so y keeps unit variance and zero mean: rho keeps its meaning (the height's standard deviation).
-// Its skewness (NumPy, same quadrature) is -0.34 at s = 0.2, -0.50 at s = 0.3, -0.66 at s = 0.4.
-// s = 0 is the identity (the symmetric profile exactly, up to the 1/S(0) = 1 factor).
-
-//
-// Fold localisation (period doubling). Compressed further, a wrinkled film on a soft foundation stops sharing the
-// excess length equally among its wrinkles: past a second threshold the period doubles, alternate valleys deepening
-// while the ones between flatten (Brau, Vandeparre, Sabbah, Poulard, Boudaoud & Damman 2011, Nature Phys. 7, 56:
-// at about 0.2 shortening for a neo-Hookean foundation, a supercritical bifurcation whose subharmonic grows as the
-// square root of the distance to that threshold), and on softer (fluid-like) foundations one fold takes most of the
-// length (Pocivavsek, Dellsy, Kern, Johnson, Lin, Lee & Cerda 2008, Science 320, 912). Ruga adds that
-// subharmonic to the field: m, the kernels of negative weight at half the carrier (include/ruga/noise/gabor.h:
-// each deepens the valley at its centre and lifts the neighbouring ones), with share
+// The Gabor fold field (fold_noise "gabor"): the unit-variance Gabor sum n (noise/gabor.h) through a crease map
+// that turns a near-sinusoidal field into narrow valleys between broad crests as the compression grows, with the
+// subharmonic of period doubling past the localisation onset, and its exact gradient. Derived in
+// docs/derivations/fold-fields.md ("The Gabor option", "Fold localisation"):
+//     y(n) = (n - s (sqrt(1 + n^2) - C1)) / S(s),  C1 = E[sqrt(1 + n^2)],  S(s) = sqrt(1 + (2 - C1^2) s^2)
+// monotone and concave for 0 <= s < 1, with zero mean and unit variance for n ~ N(0, 1), so rho keeps its meaning;
 //     beta(eps) = localisation sqrt(max(eps / eps_pd - 1, 0)),   n' = (n + beta m) / sqrt(1 + beta^2)
-// (eps the shortening, eps_pd the onset `localisation_onset`; the same square-root law as the first bifurcation).
-// Below eps_pd, beta = 0 and the field is the single-period one exactly. n' is Gaussian with unit variance (n and
-// m are uncorrelated: different frequencies), so the crease profile and rho keep their meaning; its slopes are less
-// steep (m's frequency is half), slope variance (2 pi f)^2 (1 + beta^2 / 4) / (1 + beta^2), so the length
-// condition (response.h (4)) needs the rms height larger by sqrt((1 + beta^2) / (1 + beta^2 / 4)): the same
-// excess length is taken up by fewer, deeper folds (ruga_fold_localised_gain). The gradient is exact: that of n'
-// (both fields' analytic gradients), through the profile.
+// with m the negative-weight kernels at half the carrier (Brau et al. 2011, Nature Phys. 7, 56; Pocivavsek et al.
+// 2008, Science 320, 912), the rms height raised by sqrt((1 + beta^2) / (1 + beta^2 / 4)) for the length condition.
 
 #ifndef RUGA_NOISE_FOLDS_H
 #define RUGA_NOISE_FOLDS_H
@@ -53,7 +21,7 @@
 #define RUGA_FOLD_VAR2 0.1652462942930475      // 2 - C1^2
 #define RUGA_FOLD_SHARP_MAX 0.95               // s < 1 keeps y monotone
 
-// The crease profile y(n) and its derivative dy/dn (see above).
+// The crease profile y(n) and its derivative dy/dn (above).
 float ruga_fold_profile(float n, float s, output float dydn)
 {
     float sc = clamp(s, 0.0, RUGA_FOLD_SHARP_MAX);
@@ -72,14 +40,14 @@ float ruga_fold_sharpness(float eps, float eps0, float eps1, float crease)
     return clamp(crease, 0.0, RUGA_FOLD_SHARP_MAX) * t * t * (3.0 - 2.0 * t);
 }
 
-// beta(eps): the subharmonic's share at shortening eps (see above); 0 up to the onset eps_pd.
+// beta(eps): the subharmonic's share at shortening eps (above); 0 up to the onset eps_pd.
 float ruga_fold_localisation(float eps, float eps_pd, float localisation)
 {
     float t = eps / max(eps_pd, 1e-6) - 1.0;
     return t > 0.0 ? max(localisation, 0.0) * sqrt(t) : 0.0;
 }
 
-// The rms height factor that keeps the folds taking up the compressed length with the subharmonic (see above).
+// The rms height factor that keeps the folds taking up the compressed length with the subharmonic (above).
 float ruga_fold_localised_gain(float beta)
 {
     float b2 = beta * beta;
@@ -87,7 +55,7 @@ float ruga_fold_localised_gain(float beta)
 }
 
 // The fold kernel at carrier frequency f (cycles per domain unit) on an impulse grid laid out for f_grid (the
-// finite-strain wavelength, response.h (6): f follows the strain, f_grid the material only, so the impulses stay
+// finite-strain wavelength, response/film.h (6): f follows the strain, f_grid the material only, so the impulses stay
 // put as f changes; the spectrum is then centred at f with the spread of f_grid), its crests curved by kappa along
 // crest_dir (gabor.h, "Curved crests"; kappa = 0: straight, crest_dir unused). kappa is bounded to radii beyond the
 // kernel's reach R = r L (its cell size), where the circles' centre stays outside every kernel reaching the point,
@@ -119,11 +87,11 @@ point ruga_fold_drift(point q, float f_grid, float micro_movement, float micro_t
 // the first the footprint loses). Returns the height amp gain y(n(q')), q' the drifted point, and its exact
 // gradient with respect to q' (grad), the filter gain, and the Gabor parameters for the bump-to-roughness.
 // beta > 0 adds the subharmonic of period doubling (fold localisation, above), with share beta^2 / (1 + beta^2) of
-// the variance before the profile; beta = 0 is the field without it, bit for bit.
-float ruga_fold_field_localised(float amp, float f, float f_grid, float s, float beta, float bandwidth,
-                                float impulses, int seed, float L, int dims, point q, vector dir, float kappa,
-                                vector crest_dir, vector dqdx, vector dqdy, float filter_width, float micro_movement,
-                                float micro_time, output vector grad, output float gain, output ruga_gabor_params g)
+// the variance before the profile; beta = 0 gives the field without it exactly.
+float ruga_fold_field_gabor(float amp, float f, float f_grid, float s, float beta, float bandwidth, float impulses,
+                            int seed, float L, int dims, point q, vector dir, float kappa, vector crest_dir,
+                            vector dqdx, vector dqdy, float filter_width, float micro_movement, float micro_time,
+                            output vector grad, output float gain, output ruga_gabor_params g)
 {
     grad = vector(0);
     gain = 1.0;

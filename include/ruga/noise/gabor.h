@@ -1,95 +1,29 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Copyright Contributors to the Ruga Project.
 //
-// Anisotropic sparse-convolution Gabor noise (Lagae, Lefebvre, Drettakis & Dutre 2009), 3D (solid, on Pref)
-// and 2D (on st), with its analytic gradient and unit variance.
-//
-// Why not OSL's built-in noise("gabor")? Three reasons, each one a requirement of the method:
-//  1. Sign invariance. The built-in kernel is cos(2 pi w.x + phi_i) with a random phase, so flipping the
-//     direction w -> -w gives a different pattern. A compression direction is an eigenvector: it has no sign,
-//     and any sign convention flips somewhere on a surface (hairy-ball theorem), which would cut a seam through
-//     the wrinkles. Lagae 2009's original kernel cos(2 pi f d.x), random weights and no phase, is even in d:
-//     no seams wherever the direction field turns or flips.
-//  2. One evaluation gives height and gradient, so bump_normal needs no re-evaluation (the built-in noise
-//     would be evaluated 3 times by a bump node).
-//  3. A known spectrum: the kernel frequency and envelope are ours, so filtering (filter gain at f) and
-//     bump-to-roughness (the variance of the filtered-out slopes) are analytic.
-// Per-point directions are safe: each kernel's phase is measured from its own impulse centre, so a direction
-// field that varies over the surface bends the crests without the unbounded warping of a global phase.
-//
-// Kernel (Eq. 1 of Lagae 2009, isotropic envelope): g(x) = w exp(-pi a^2 |x|^2) W(x) cos(2 pi f d.x),
-// w ~ U[-1, 1], with a = f K(b) where b is the bandwidth in octaves and
-//     K(b) = (2^b - 1)/(2^b + 1) sqrt(pi / ln 2)     (OSL's gabornoise.cpp, with its F0 replaced by f)
-// so the pattern has the same look at every frequency. Kernels end where the Gaussian falls to 0.05:
-// radius r = sqrt(-ln 0.05 / pi) / a. A plain cut there leaves a jump of 5% of a kernel's weight wherever a
-// kernel's support begins (visible as tiny seams in a bump); the window W = (1 - |x|^2/r^2)^2 brings value
-// and gradient to 0 at r, so the noise is C1 everywhere. Impulses live on a grid of cell size r (3^dims cells
-// around the point cover every kernel that reaches it), 'impulses' being the expected number within one
-// kernel's radius (OSL's meaning): per cell m = impulses * r^3 / (4/3 pi r^3) in 3D, impulses / pi in 2D.
-//
-// Variance, for the normalisation (Lagae 2009, Eq. 11): lambda E[w^2] Int g^2, with lambda = m / r^dims,
-// E[w^2] = 1/3 and Int exp(-2 pi a^2 |x|^2) W^2 cos^2(2 pi f d.x) dx = 1/2 (2 a^2)^(-dims/2) c_dims, where
-// the cos^2 averages to 1/2 (its 2f term is exp(-4 pi f^2/a^2) < 1e-5 for every bandwidth <= 3) and
-// c_dims = Int e^(-2 pi u^2) W^2 / Int e^(-2 pi u^2), integrated numerically over the unit-a ball:
-// c_2 = 0.57366, c_3 = 0.42692. The a^dims of lambda cancels, so the noise has unit variance at every
-// frequency.
-//
-// Elongated kernels (folds coherent along their crests). A fold is a long crest across the
-// compression; the isotropic envelope makes the height's autocorrelation along a crest (that of the kernel:
-// exp(-pi a^2 |tau|^2 / 2) without the window) fall to one half at 0.69 wavelengths for one octave, 1.34 for
-// half an octave (the windowed kernel's autocorrelation integrated numerically: tools/rugakit/reference/folds.py;
-// the bare Gaussian's sqrt(2 ln 2 / pi) / a would say 0.94 and 1.82). Stretching the envelope by L across the frequency direction d (the crests' direction and, in 3D,
-// the normal, which a surface never samples),
-//     exp(-pi a^2 Q),  Q = (d.x)^2 + (|x|^2 - (d.x)^2) / L^2,  window W = (1 - Q/r^2)^2,
-// leaves the spectrum along d as it was (centre f, spread a: frequency, filtering and the across-crest
-// bump-to-roughness unchanged) and narrows it in angle by L (spread a/L across d): the autocorrelation along
-// the crests falls to one half L times further (0.69 L wavelengths at one octave), i.e. the crests stay coherent
-// over L times longer
-// (Lagae et al. 2009, Sec. 3.2: an anisotropic Gaussian envelope). Cells grow to the long radius r L and the
-// density per cell to m = impulses * 3 L / (4 pi) (3D), impulses * L / pi (2D), so `impulses` keeps its
-// meaning (kernels overlapping a point) and its cost grows about linearly in L (the impulses tested).
-// The variance: lambda = m / (r L)^dims and Int g^2 grows by L^(dims-1) (a stretch of dims-1 axes), so their
-// product, and the normalisation, do not depend on L. L = 1 is the isotropic kernel above, term for term.
-
-//
-// Curved crests (folds following a curved compression field). Each kernel's carrier is straight: drawn
-// along the direction d at the shading point, its crests leave a crest line of curvature kappa by s^2 kappa / 2 at a
-// distance s along it, so on a turning field the crests stay coherent for fewer wavelengths than on a straight one
-// (docs/folds.md). With kappa and the crest tangent t at the shading point p, the carrier is measured across the
-// circles about the centre of curvature o = p - d / kappa instead of across straight lines: with x = p - c, xd = d.x,
-// xt = t.x, the distance across the rings is 1/kappa - |d/kappa - x| = xd - kappa xt^2 / 2 + O(kappa^2 |x|^3), and
-// Ruga takes the parabola xc = xd - kappa xt^2 / 2 (the exact circle, with a square root and a division per impulse,
-// measured the same coherence and cost 70 % more; its residue at the fold kernels' reach on bend_rings' tightest
-// rings, kappa^3 s^4 / 8, is 0.03 of a wavelength). For a field turning about o (d = (p - o)/|p - o|, kappa =
-// 1/|p - o|) every kernel's crests are then the rings to that order, and the carrier's gradient in p with the rings'
-// centre held is d, as for the straight carrier. The envelope follows the rings too: Q = xc^2 + (|x|^2 - xc^2) / L^2,
-// |x|^2 - xc^2 being about the squared distance along the ring, so a kernel's elongation lies along its ring rather
-// than along the tangent at p; its gradient iL2 x + (1 - iL2) xc d, the straight kernel's with xd -> xc (the
-// direction's own variation is left out). kappa = 0 is the straight carrier exactly. Measured
-// (tests/shaders/unit_gabor, the fold presets' kernel, bandwidth 0.3 and crest 1.25, on rings of 10-16
-// wavelengths): the correlation along the rings halves at 1.38 wavelengths against 1.62 along straight crests
-// and 1.02 with the straight carrier on the rings (the envelope on the rings adds about 1 % of that); on
-// bend_rings' 15-22 wavelengths the folds keep 0.97 of the straight field's
-// (tests/shaders/strain_vertex). What is left at tight radii is not traced.
-// kappa is the curvature of the curves orthogonal to d, t.(dd/dt), which the caller takes from a continuous
-// direction field (the host's per-vertex strain_curvature); |kappa| < 1 / (r L) keeps o beyond every kernel that
-// reaches p. Even in d: d, kappa -> -d, -kappa gives xc -> -xc.
-//
-// The subharmonic (period doubling, fold localisation; include/ruga/noise/folds.h). The RUGA_GABOR_SUB sums
-// (below) return, with the noise, a second field from the same impulses: the kernels of negative weight
-// at half the carrier, min(w, 0) env(x) cos(pi f d.x). A kernel of negative weight has a valley at its centre;
-// its subharmonic deepens that valley and lifts the two at +-1 wavelength (cos(pi f d.x) = 1, -1 there) and leaves
-// the crests between (cos = 0): alternate valleys deepen, the period doubles (Brau et al. 2011), and only valleys
-// do (folds go into the foundation). Even in d, as the kernel is (no seams). Its mean is
-// E[min(w, 0)] lambda Int env cos(pi f u) ~ exp(-pi f^2 / (4 a^2)) < 1e-6 for bandwidths <= 1 (0 in practice)
-// and its variance lambda E[w^2 1(w < 0)] Int g^2 = half the noise's (E[w^2 1(w < 0)] = 1/6 against 1/3; the
-// cos^2 term's 2(f/2) part is again < 1e-5), so it is normalised by sqrt(2) g.norm to unit variance. Cost: one
-// sincos of the half angle replaces the full one (cos = 2 ch^2 - 1, sin = 2 sh ch). The real mode is the noise alone.
+// Anisotropic sparse-convolution Gabor noise (Lagae, Lefebvre, Drettakis & Dutre 2009, ACM TOG 28(3) 54), 3D
+// (solid, on Pref) and 2D (on st), with its analytic gradient and unit variance. The derivations are in
+// docs/derivations/gabor-noise.md; what the code does:
+//  - Kernel (Lagae 2009, Eq. 1): w exp(-pi a^2 |x|^2) W(x) cos(2 pi f d.x), w ~ U[-1, 1], no random phase, so the
+//    noise is even in the direction d (a compression direction has no sign: no seams where it flips); a = f K(b),
+//    K(b) = (2^b - 1)/(2^b + 1) sqrt(pi / ln 2) for the bandwidth b in octaves (OSL's gabornoise.cpp). The kernel
+//    ends at r = sqrt(-ln 0.05 / pi) / a under the window W = (1 - |x|^2/r^2)^2 (C1 at its edge).
+//  - Impulses on a grid of cell size r (r L elongated), `impulses` the expected number within one kernel's
+//    radius; each kernel's phase is measured from its own impulse, so a varying direction bends the crests.
+//  - Unit variance (Lagae 2009, Eq. 11) through the window's integrals RUGA_GABOR_WINDOW_C2, _C3.
+//  - Elongated kernels (Crest Length L): the envelope stretched by L across d, Q = (d.x)^2 + (|x|^2 - (d.x)^2)/L^2,
+//    crests coherent L times longer, the spectrum along d unchanged (Lagae 2009, Sec. 3.2).
+//  - Curved crests: with the crests' curvature kappa along the tangent t, the carrier is measured across rings,
+//    x_c = d.x - kappa (t.x)^2 / 2, and the envelope follows them.
+//  - The subharmonic (RUGA_GABOR_SUB): the negative-weight kernels at half the carrier, unit variance by sqrt(2),
+//    for period doubling (Brau et al. 2011); the phasor modes: the complex sums of Tricard et al. 2019.
+// One traversal of the impulses gives the sums and their gradients (ruga_gabor_accumulate). Quoted section names
+// ("Curved crests", "The subharmonic", ...) are those of the page.
 
 #ifndef RUGA_NOISE_GABOR_H
 #define RUGA_NOISE_GABOR_H
 
-#include "ruga/noise/hash.h"
+#include "ruga/core/hash.h"
 
 #define RUGA_GABOR_TRUNCATE 0.05
 #define RUGA_GABOR_WINDOW_C2 0.57366
@@ -102,7 +36,7 @@ struct ruga_gabor_params {
     float m;         // expected impulses per cell
     float norm;      // 1 / standard deviation
     float L;         // envelope elongation across d (1: isotropic)
-    float kappa;     // the crests' curvature (0: straight crests; see "Curved crests"), |kappa| r L < 1
+    float kappa;     // the crests' curvature (0: straight crests; "Curved crests"), |kappa| r L < 1
     vector tc;       // the crest tangent kappa is measured along (unit, perpendicular to d; with kappa only)
     int seed;
 };
@@ -113,7 +47,7 @@ float ruga_gabor_K(float bandwidth)
     return (t - 1.0) / (t + 1.0) * sqrt(M_PI / M_LN2);
 }
 
-// Elongated kernel: L >= 1 (see the header comment).
+// Elongated kernel: L >= 1 (docs/derivations/gabor-noise.md, "Elongated kernels").
 ruga_gabor_params ruga_gabor_setup_crest(float freq, float bandwidth, float impulses, int seed, int dims, float L)
 {
     ruga_gabor_params g;
@@ -155,7 +89,7 @@ int ruga_gabor_impulse(int state, int s)
 
 // What one traversal of the impulses accumulates (ruga_gabor_accumulate), by mode:
 //   RUGA_GABOR_REAL    the real kernels: re = sum e cos(2 pi f xd), gre its gradient;
-//   RUGA_GABOR_SUB     and the subharmonic of the negative-weight kernels (hre, hgre; "The subharmonic" above);
+//   RUGA_GABOR_SUB     and the subharmonic of the negative-weight kernels (hre, hgre; "The subharmonic");
 //   RUGA_GABOR_PHASOR  the complex sum (Tricard et al. 2019, "Procedural Phasor Noise", ACM TOG 38(4) 57, Eq. 3):
 //                      re + i im = sum e exp(i 2 pi f xd), with the gradients of both parts;
 //   RUGA_GABOR_PHASOR_HALF  and the complex sum of the same kernels at half the carrier, hre + i him
@@ -270,7 +204,7 @@ void ruga_gabor_cell3(ruga_gabor_params g, point p, vector d, int mode, float cx
 
 // Completes the gradients (x terms over L^2 plus the d terms) and scales every sum of a traversal to unit
 // variance: g.norm for the carriers (the sin sums have the cos sums' variance: sin^2 also averages to 1/2),
-// sqrt(2) g.norm for SUB's half of the kernels (see "The subharmonic").
+// sqrt(2) g.norm for SUB's half of the kernels ("The subharmonic").
 void ruga_gabor_acc_normalise(ruga_gabor_params g, int mode, vector d, output ruga_gabor_acc acc)
 {
     float iL2 = 1.0 / (g.L * g.L);

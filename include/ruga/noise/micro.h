@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Copyright Contributors to the Ruga Project.
 //
-// The microstructure's pattern terms (ruga_microstructure, include/ruga/shaders/microstructure.h): one octave
+// The microstructure's pattern terms (ruga_microstructure, include/ruga/body/microstructure.h): one octave
 // of the cell pattern of Eq. 6 with analytic derivatives, the pores' mean share, and the contrast S1 of Eq. 7
 // averaged over the part of the Gabor noise the footprint cannot resolve. Unit-tested against NumPy
 // (tests/shaders/unit_micro).
@@ -21,7 +21,7 @@
 #define RUGA_MICRO_FADE_HI 1.0
 #define RUGA_MICRO_MAX_OCTAVES 4
 
-// furrow_measure codes, in the order of their options (ruga/util/enum.h): what the steps of Eq. 6 threshold.
+// furrow_measure codes, in the order of their options (ruga/core/enum.h): what the steps of Eq. 6 threshold.
 // difference: the distance differences themselves, as the paper writes them; a furrow f_i - f_j < sigma_t is
 // sigma_t wide on the line between the two feature points and widens where the two distances change alike
 // (|grad(f_i - f_j)| small), into blobs where they nearly do. distance: 2 x the distance to the two cells'

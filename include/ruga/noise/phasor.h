@@ -1,63 +1,22 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Copyright Contributors to the Ruga Project.
 //
-// The phasor fold field: the phase of the complex sum of the fold kernels drives a periodic crease profile, so
-// every crest has the same height (Tricard, Efremov, Zanni, Neyret, Martinez & Lefebvre 2019, "Procedural Phasor
-// Noise", ACM TOG 38(4) 57). The derivations are in docs/folds.md, "The phasor field".
-//
-// Why the phase. A sum of Gabor kernels is a narrow-band Gaussian field: locally A(x) cos(2 pi f d.x + theta(x))
-// with a Rayleigh-distributed envelope A, whose coefficient of variation is sqrt(4/pi - 1) = 0.52 whatever the
-// bandwidth, so every crest fades in and out along its length. The same kernels with complex carriers,
-//     G(x) = sum_i w_i env_i(x) exp(i 2 pi f xd_i),   xd_i = d.(x - x_i)   (the curved xc of gabor.h with kappa)
-// (gabor.h, RUGA_GABOR_PHASOR) have that envelope as |G| and the crests' position as the phase phi = arg G; a
-// profile p(phi) of the phase alone has constant contrast, and its shape is free (Tricard et al. 2019, Sec. 4).
-// Even in d: d -> -d conjugates G (phi -> -phi), and every profile below is even in phi, so the compression
-// direction's sign, which no convention can fix over a surface, still cuts no seam. The phase lives on the rest
-// pose with the impulses, so the crests stay where they are on the skin as the compression grows or turns.
-//
-// The phase and its gradient, with no atan2: cos phi = Re G / |G|, sin phi = Im G / |G|, and every harmonic
-// cos(n phi), sin(n phi) follows by the angle-addition recurrence; grad phi = Im(conj(G) grad G) / |G|^2
-//     = (Re G grad Im G - Im G grad Re G) / |G|^2     (both sums' gradients are analytic, gabor.h).
-// The singularities. Where |G| -> 0 the phase is undefined (a phase vortex: there a crest forks, as real wrinkle
-// patterns do at their dislocations) and its gradient unbounded. The profile is blended out there by
-//     b(I) = 1 - exp(-I / I0),   I = |G|^2 / Var(Re G)   (E[I] = 2; I is exponential for the near-Gaussian sum)
-// which is C-infinity in the sums and keeps the bump finite at the vortex itself: b grad phi = (b / I) (Re G grad
-// Im G - Im G grad Re G) with b / I <= 1 / I0. With I0 = RUGA_PHASOR_I0 = 0.002, b's mean is 1 - 1/(1 + 2/I0) =
-// 0.999 and its coefficient of variation 0.022 (closed forms for exponential I; docs/folds.md), and b < 1/2 on
-// 0.07 % of the surface: the price of a vortex is a pinhole where a crest forks, where the Gabor sum pays a
-// Rayleigh envelope everywhere. A larger I0 widens the pinholes into dimples (0.05: mean 0.976, CV 0.11).
-//
-// The profile (valleys at phi = 0). A stiff film on a soft foundation buckles into a sinusoid (Allen 1969; Chen &
-// Hutchinson 2004); past onset the foundation's nonlinearity generates a second harmonic whose amplitude relative
-// to the first grows with the steepness k A (weakly nonlinear post-buckling: Cao & Hutchinson 2012, J. Appl.
-// Mech. 79, 031019; Hutchinson 2013, Phil. Trans. R. Soc. A 371, 20120422), and each further harmonic one order
-// higher, as in a Stokes expansion: the n-th at order (k A)^(n-1). The profile takes those orders with one ratio r,
-//     p_r(phi) = -sum_{n=1..N} r^(n-1) cos(n phi),  N = RUGA_PHASOR_HARMONICS = 4,
-// whose infinite sum is the Poisson kernel -(cos phi - r)/(1 - 2 r cos phi + r^2): as r grows the valley at
-// phi = 0 narrows and deepens and the crests broaden, towards the self-contacting crease of Hohlfeld & Mahadevan
-// (2011, PRL 106, 105702) as r -> 1. Truncated at N = 4 for r <= RUGA_PHASOR_CREASE_MAX = 0.5 the tail left out is
-// under r^4 / (1 - r) = 0.13 of the first harmonic at the bound, 0.016 at r = 0.3. Its moments are closed:
-//     mean 0,  variance sum r^(2n-2) / 2,  slope variance (2 pi f)^2 sum n^2 r^(2n-2) / 2,
-// skewness (NumPy, tools/rugakit/reference/folds.py) -0.43 at r = 0.2, -0.67 at 0.3, -1.2 at 0.5; r = 0 is the sinusoid.
-// The field returns p_r / rms(p_r), unit variance, so rho and the physical amplitude keep their meaning (the
-// height's standard deviation).
-//
-// The footprint filter fades each harmonic at its own frequency: harmonic n is at n f, its gain
-// exp(-2 pi^2 v (n f)^2) = g^(n^2) with g the fundamental's (footprint.h), so the crease's sharp valleys are the
-// first to go and the sinusoid the last; what the filter removes, sum_n r^(2n-2) (1 - g^(2 n^2)) / 2 of the
-// variance, at slopes of n f, is handed to the bump-to-roughness (ruga_phasor_removed).
-//
-// Period doubling (valleys alternating deep and shallow past the onset: Brau et al. 2011, Nature Phys. 7, 56)
-// needs a phase of period two wavelengths, which phi cannot give. The same kernels at half the carrier give a
-// second phasor H (gabor.h, RUGA_GABOR_PHASOR_HALF) of phase psi; the subharmonic is
-//     q(phi, psi) = -(cos psi + cos(phi - psi)) / 2 = -cos(phi / 2) cos(psi - phi / 2)
-// which is 0 on every crest (phi = pi), -cos(psi) in every valley (phi = 0: deepens it where psi = 0, lifts it
-// where psi = pi), continuous across phi's wraps (both factors flip), even under (phi, psi) -> (-phi, -psi) as the
-// sign of d demands (the valleys must sit at phi = 0 for that: under d -> -d a valley at pi would trade its two
-// alternates), and at half the frequency. Where psi drifts off phi / 2 by a quarter turn the doubling fades and
-// changes parity: domains of period-doubled folds. With both phases uniform and independent E[q^2] = 1/4, so
-// 2 q has unit variance and mixes with the profile as the Gabor field's subharmonic does (folds.h):
-// y = (p + beta 2 q) / sqrt(1 + beta^2).
+// The phasor fold field (fold_noise "phasor"): the phase of the complex sum of the fold kernels drives a periodic
+// crease profile, so every crest has the same height (Tricard, Efremov, Zanni, Neyret, Martinez & Lefebvre 2019,
+// "Procedural Phasor Noise", ACM TOG 38(4) 57). Derived in docs/derivations/fold-fields.md ("The phasor field");
+// what the code does:
+//  - G = sum_i w_i env_i(x) exp(i 2 pi f xd_i) (noise/gabor.h, RUGA_GABOR_PHASOR); cos phi = Re G / |G|,
+//    sin phi = Im G / |G|, grad phi = (Re G grad Im G - Im G grad Re G) / |G|^2: no atan2. Even in d.
+//  - At the phase vortices (|G| -> 0) the profile is blended out by b = 1 - exp(-I / I0), I = |G|^2 / Var(Re G),
+//    which keeps the bump finite there (b grad phi bounded by 1 / I0).
+//  - The profile p_r(phi) = -sum_{n=1..4} r^(n-1) cos(n phi) / rms(p_r), valleys at phi = 0, the truncated Poisson
+//    kernel (a Stokes-like expansion of post-buckling: Cao & Hutchinson 2012; Hutchinson 2013; the crease of
+//    Hohlfeld & Mahadevan 2011 as r -> 1): unit variance, so rho and the physical amplitude keep their meaning.
+//  - The footprint filter fades harmonic n by g^(n^2) (g the fundamental's gain); what it removes goes to the
+//    bump-to-roughness at the removed harmonics' rms frequency.
+//  - Period doubling (Brau et al. 2011): the same kernels at half the carrier give a second phase psi
+//    (RUGA_GABOR_PHASOR_HALF) and the subharmonic 2 q = -(cos psi + cos(phi - psi)), 0 on the crests, mixed in as
+//    y = (p + beta 2 q) / sqrt(1 + beta^2).
 
 #ifndef RUGA_NOISE_PHASOR_H
 #define RUGA_NOISE_PHASOR_H
@@ -68,7 +27,7 @@
 
 #define RUGA_PHASOR_I0 0.002          // the vortex blend's intensity scale, in units of Var(Re G) (E[I] = 2)
 #define RUGA_PHASOR_HARMONICS 4      // harmonics of the crease profile
-#define RUGA_PHASOR_CREASE_MAX 0.5   // the profile ratio's bound (the truncation above)
+#define RUGA_PHASOR_CREASE_MAX 0.5   // the ratio's bound: the truncated tail is under r^4 / (1 - r) of the first
 
 #define RUGA_FOLD_NOISE_PHASOR 0
 #define RUGA_FOLD_NOISE_GABOR 1

@@ -5,63 +5,25 @@
 // feature points, exact in every case, in five metrics that all use every component of the difference
 // (MaterialX's genosl 3D Manhattan/Chebyshev distances drop z; these do not). One feature point per unit
 // cell: cell c holds c + 0.5 + jitter (u - 0.5), u = ruga_hash_to_unit3(ruga_cell_seed(c, seed)), 10 bits per
-// axis (include/ruga/noise/hash.h; one hash per visited cell), so tools/rugakit/reference/noise.py reproduces every
+// axis (include/ruga/core/hash.h; one hash per visited cell), so tools/rugakit/reference/noise.py reproduces every
 // point and distance. The 2D variant hashes cell (ix, iy, 0) and uses components 0 and 1.
 //
-// ---------------------------------------------------------------------------------------------------------
-// How many cells must be searched (proof)
-//
-// Notation: the query q lies in cell C0; along axis i let w_i in [0, 1/2] be its distance to the nearer face of
-// C0, sorted w_(1) >= w_(2) >= w_(3). At full jitter a feature point may lie anywhere in its cell, so the
-// worst case for f3 puts every point at the corner of its cell farthest from q: the supremum of f3 over all
-// point sets is the 4th smallest, over cells, of the cell's farthest distance from q.
-//
-// (a) A 3x3x3 search is NOT enough, not even for f0. Take q at the centre of a face of C0 (w = (0, 1/2, 1/2)
-//     in Euclidean terms): the points of C0 and of the cell across that face can both be sqrt(1.5) = 1.22
-//     away, while the cell two steps along that axis has points at distance 1 + e. Every f_k can then come
-//     from outside the 27 cells. It is rare but real: over random points of the jittered grid (jitter 1) a
-//     3x3x3 search gets f3 wrong at 0.16% of them (Euclidean) and 3.9% (Manhattan); a 3x3 search in 2D at
-//     3% (Euclidean). tests/shaders/micro_worley evaluates the header at such points.
-//
-// (b) An upper bound on f3. Four cells always lie close: C0 (farthest distance per axis 1 - w_i), F_i, the
-//     neighbour across the nearer face of axis i (1 + w_i on axis i, 1 - w_j on the others), and E_ij across
-//     two near faces (1 + w_i, 1 + w_j, 1 - w_k). With S = sum (1 - w_i)^2 their squared Euclidean farthest
-//     distances are S, S + 4 w_i, S + 4 (w_i + w_j). Take C0, F_(3), F_(2) and the smaller of F_(1) and
-//     E_(2)(3): f3^2 <= g(w) = S + 4 min(w_(1), w_(2) + w_(3)). g is a convex quadratic on each of the two
-//     polytopes {0 <= w_(3) <= w_(2) <= w_(1) <= 1/2} cut by w_(1) = w_(2) + w_(3), so its maximum is at a
-//     vertex: (0,0,0) -> 3, (1/2,0,0) -> 2.25, (1/2,1/4,1/4) -> 3.375, (1/2,1/2,0) -> 3.5, (1/2,1/2,1/2) -> 2.75.
-//         Euclidean:  f3 <= sqrt(3.5) = 1.8708        squared Euclidean: f3 <= 3.5
-//     and the bound is attained (q at a face centre, (a)). The same four cells give, with S1 = sum (1 - w_i),
-//         Manhattan:  f3 <= S1 + 2 min(w_(1), w_(2) + w_(3)) <= 3   (equality at a cell corner)
-//         Chebyshev:  f3 <= 1 + w_(2) <= 1.5
-//         Minkowski p >= 1: |v|_p <= |v|_1, so f3 <= 3;  p < 1: |v|_p <= 3^(1/p - 1) |v|_1, so f3 <= 3^(1/p).
-//     In 2D the same argument (C0, both near-face neighbours, and the nearer of the diagonal E and the
-//     far-face neighbour) gives Euclidean 1.8385, squared 3.38, Manhattan 2.5, Chebyshev 1.5. Jitter < 1
-//     only shrinks the cells' point boxes, so every bound still holds. All four cells lie in the 2x2x2 block
-//     of C0 and its near-face neighbours, so the f3 a pass over that block finds obeys the same bound.
-//
-// (c) The search radius. Every metric here dominates the largest component, d(v) >= max_i |v_i| (for
-//     squared Euclidean, sqrt(d) >= max_i |v_i|), so a point nearer than f3 lies within R = f3 (sqrt(f3) for
-//     squared) of q along every axis; a cell offset by k along an axis is at least k - 1 away along it. Hence
-//     the cells that can hold one of the four nearest points are within these offsets of C0 on every axis:
-//         Euclidean / squared: 2 (5x5x5; offset 3 is >= 2 > 1.871 away)     Chebyshev: 2 (>= 2 > 1.5)
-//         Manhattan and Minkowski p >= 1: 3 (>= 3, not < 3)                 Minkowski p < 1: ceil(3^(1/p))
-//     2D: 2 for Euclidean, squared and Chebyshev, 3 for Manhattan.
-//
-// The search: pass 1 visits the 8 (4) cells of the near block (C0 and its neighbours across its nearer
-// faces), giving f3' >= f3 (and <= the bound). Pass 2 visits every other cell whose point box meets the cube
-// [q - R', q + R'] (R' from f3', so never more than the radius above), and skips a cell without hashing it when
-// the metric of the gap from q to the cell's point box (a lower bound of the distance to any point it can
-// hold) is >= the running f3: the early-out by the distance to the nearest unvisited point; whole layers and
-// rows are skipped the same way. The near block first makes f3' tight early (about 19 of the 27 cells of the
-// 3x3x3 block are then hashed on average, against 23 in raster order), so most of pass 2 costs only the gap
-// test. Euclidean distances are searched squared (the same order, no square root per cell) and rooted at
-// the end: the same bits as rooting each one.
+// The search, exact for f0..f3 (docs/derivations/worley.md proves the bounds): a 3x3x3 block is not enough, not
+// even for f0 (tests/shaders/micro_worley evaluates such points). f3 is at most sqrt(3.5) (Euclidean), 3.5
+// (squared), 3 (Manhattan, Minkowski p >= 1), 3^(1/p) (Minkowski p < 1) and 1.5 (Chebyshev); in 2D 1.8385, 3.38,
+// 2.5 and 1.5. Every metric dominates the largest component, so the four nearest points lie within 2 cells of the
+// query's on every axis (Euclidean, squared, Chebyshev), 3 (Manhattan, Minkowski p >= 1) or ceil(3^(1/p)).
+// Pass 1 visits the near block (the query's cell and its neighbours across its nearer faces: 8 cells, 4 in 2D),
+// which bounds f3; pass 2 visits every other cell whose point box meets the cube of that reach, and skips a cell
+// without hashing it when the metric of the gap from the query to the cell's point box is >= the running f3
+// (whole layers and rows alike). Euclidean distances are searched squared and rooted at the end: the same bits as
+// rooting each one.
 
 #ifndef RUGA_NOISE_WORLEY_H
 #define RUGA_NOISE_WORLEY_H
 
-#include "ruga/noise/hash.h"
+#include "ruga/core/gamma.h"
+#include "ruga/core/hash.h"
 
 #define RUGA_METRIC_EUCLIDEAN 0
 #define RUGA_METRIC_SQUARED 1
@@ -295,35 +257,12 @@ void ruga_worley2(point q, float jitter, int metric, float exponent, int seed, o
             f[k] = sqrt(f[k]);
 }
 
-// ---------------------------------------------------------------------------------------------------------
-// Statistics, for filtering: what a footprint covering many cells averages to.
-//
-// Model: a Poisson process of unit intensity (one point per cell on average). The metric's ball of radius f
-// has volume V f^alpha (alpha = dims, or dims/2 for squared distances, whose "radius" is r^2), so the volumes
-// u_k = V f_k^alpha of the k-th nearest points are the arrival times of a unit-rate Poisson process on the
-// line, whatever the metric. Then
-//     P(f0 < r) = 1 - exp(-V r^alpha)
-//     P(f1 - f0 >= t and f2 - f1 >= t) = Int_t^inf V alpha f^(alpha-1) V (f - t)^alpha exp(-V (f + t)^alpha) df
-// (integrate f0 from 0 to f1 - t, then f2 from f1 + t to infinity), evaluated by 8-point Gauss-Laguerre in
-// u = V f^alpha (error < 6e-4 for every metric, checked against 60 points). f3 - f1 >= f2 - f1, so the hard
-// product of Eq. 6's three steps is exactly the event above.
-// The jittered grid is more regular than Poisson (fewer near-ties), so its plateau share at threshold t is the
-// Poisson value at a smaller threshold t c(J). Fitted (max error) over the five metrics (Minkowski p = 0.75
-// and 3), jitter 0.5, 0.75 and 1 and t in [0.02, 0.2], against rugakit.reference.noise.worley at 12000 points:
-//     3D: c = 0.78 + 0.17 J, within 0.015        2D: c = 0.74 + 0.23 J, within 0.042
-// (Poisson alone, c = 1: within 0.055 at jitter 1, worse below). tests/shaders/micro_aa_bake checks it.
-
-// ln Gamma(x), x > 0: shift to x >= 8, then Stirling's series (error < 1e-9 there).
-float ruga_lgamma(float x)
-{
-    float z = x, shift = 0.0;
-    while (z < 8.0) {
-        shift += log(z);
-        z += 1.0;
-    }
-    float zi = 1.0 / z, zi2 = zi * zi;
-    return (z - 0.5) * log(z) - z + 0.9189385332 + zi * (1.0 / 12.0 - zi2 * (1.0 / 360.0 - zi2 / 1260.0)) - shift;
-}
+// Statistics, for filtering: what a footprint covering many cells averages to (docs/derivations/worley.md). A
+// Poisson process of unit intensity, whose k-th nearest points' ball volumes V f_k^alpha are the arrival times of a
+// unit-rate process on the line whatever the metric, gives the share of plateau of Eq. 6's hard steps at threshold t
+// as a one-dimensional integral (8-point Gauss-Laguerre, error < 6e-4); the jittered grid, more regular than
+// Poisson, matches it at the smaller threshold t c(J), c = 0.78 + 0.17 J in 3D (within 0.015), 0.74 + 0.23 J in 2D
+// (within 0.042), fitted against rugakit.reference.noise.worley. tests/shaders/micro_aa_bake checks it.
 
 // Volume V of the metric's unit ball in dims dimensions and the exponent alpha of the volume law V f^alpha.
 // Minkowski p: V = (2 Gamma(1 + 1/p))^n / Gamma(1 + n/p) (Euclidean p = 2, Manhattan p = 1, Chebyshev p -> inf).

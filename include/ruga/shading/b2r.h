@@ -5,8 +5,9 @@
 // height field that the pixel footprint cannot resolve becomes microfacet slope variance, i.e. roughness and
 // anisotropy, instead of sparkling (unfiltered bump) or vanishing (filtered bump).
 //
-// Conventions, shared by both shaders so their covariances add:
-//   tangent frame  T = dP/ds made orthogonal to N, B = N x T (deformed surface, from the st Jacobian);
+// Conventions, shared by the shaders so their covariances add:
+//   tangent frame  T = dP/ds made orthogonal to N, B = N x T (deformed surface, from the st Jacobian:
+//                  shading/frame.h);
 //   slope covariance C = E[grad h grad h^T] of the unresolved height in that frame, stored as (C_TT, C_TB, C_BB);
 //   roughness r is "perceptual" (alpha = r^2), as in Cycles' Principled BSDF, PxrSurface and OpenPBR.
 // A Beckmann/GGX surface of roughness alpha has slope variance alpha^2/2 per axis (Beckmann: exactly; GGX: the
@@ -16,21 +17,8 @@
 #ifndef RUGA_SHADING_B2R_H
 #define RUGA_SHADING_B2R_H
 
-#include "ruga/math/sym2.h"
-
-// The tangent frame of the conventions above; returns 0 (and an arbitrary frame around N) if dP/ds is unusable.
-int ruga_tangent_frame(normal Nn, vector dP_ds, output vector T, output vector B)
-{
-    vector t = dP_ds - dot(dP_ds, Nn) * Nn;
-    float l = length(t);
-    int ok = l > 0.0 && isfinite(l);
-    if (ok)
-        T = t / l;
-    else
-        T = normalize(fabs(Nn[0]) < 0.9 ? cross(Nn, vector(1, 0, 0)) : cross(Nn, vector(0, 1, 0)));
-    B = cross(Nn, T);
-    return ok;
-}
+#include "ruga/core/sym2.h"
+#include "ruga/shading/frame.h"
 
 // Slope covariance of a narrow-band height with variance `var` and spectrum centred at frequency f (cycles per
 // unit) along the unit direction d of its domain, with Gaussian spectral spread a (the Gabor envelope: the power
@@ -42,24 +30,6 @@ float ruga_narrowband_slope_cov(float var, float f, float a, vector d, vector u,
 {
     float k2 = 4.0 * M_PI * M_PI * var;
     return k2 * (f * f * dot(d, u) * dot(d, w) + a * a / (4.0 * M_PI) * dot(u, w));
-}
-
-// Parameter-space pullback of a deformed-surface direction e: the surface gradient on the deformed surface is
-// Jd g^-1 (h_s, h_t), so its component along e is (g^-1 Jd^T e) . (h_s, h_t). Returned in components 0, 1.
-vector ruga_pullback_st(vector dP_ds, vector dP_dt, vector e)
-{
-    ruga_sym2 gi = ruga_inverse(ruga_sym2_make(dot(dP_ds, dP_ds), dot(dP_ds, dP_dt), dot(dP_dt, dP_dt)));
-    float a = dot(dP_ds, e), b = dot(dP_dt, e);
-    vector r = vector(gi.a * a + gi.b * b, gi.b * a + gi.c * b, 0);
-    return isfinite(r[0] + r[1]) ? r : vector(0);
-}
-
-// The same in the rest domain: (h_s, h_t) = Jr^T grad_rest h, so the component along e is
-// (Jr g^-1 Jd^T e) . grad_rest h.
-vector ruga_pullback(vector dPref_ds, vector dPref_dt, vector dP_ds, vector dP_dt, vector e)
-{
-    vector p = ruga_pullback_st(dP_ds, dP_dt, e);
-    return p[0] * dPref_ds + p[1] * dPref_dt;
 }
 
 // Tangent-frame slope covariance of a narrow-band rest-domain pattern (see ruga_narrowband_slope_cov).

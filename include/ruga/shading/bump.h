@@ -47,17 +47,6 @@ void ruga_layer_st_gradient(float height, vector gradient, int connected, vector
     }
 }
 
-// A layer's own st gradient (hs, ht) plus the layer below's (ruga_layer_st_gradient), as the layer's
-// height_gradient output: (0, 0, 0) when not finite.
-vector ruga_layered_gradient(float hs, float ht, float base_height, vector base_gradient, int connected,
-                             vector dst_dx, vector dst_dy)
-{
-    float bs, bt;
-    ruga_layer_st_gradient(base_height, base_gradient, connected, dst_dx, dst_dy, bs, bt);
-    float gs = hs + bs, gt = ht + bt;
-    return isfinite(gs + gt) ? vector(gs, gt, 0) : vector(0);
-}
-
 // The bumped normal: Nn - grad, renormalised, for a height displaced along the unit normal Nn.
 normal ruga_bump_normal(normal Nn, vector grad)
 {

@@ -10,7 +10,7 @@
 #ifndef RUGA_SHADING_MAPS_H
 #define RUGA_SHADING_MAPS_H
 
-#include "ruga/math/sym2.h"
+#include "ruga/core/sym2.h"
 #include "ruga/shading/bump.h"
 
 #define RUGA_MAP_HEIGHT 0

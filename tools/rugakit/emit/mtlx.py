@@ -12,13 +12,16 @@ Writes a MaterialX data library (default ``build/materialx/``)::
 
 MaterialX genosl implementations are OSL *functions* (inputs, then outputs as ``output`` arguments), thin
 wrappers over shared functions as MaterialX's own are (``mx_fractal3d_float.osl`` over ``mx_funcs.h``). Each
-shader's body is a function in a header, ``<name>_shade()`` in ``include/ruga/shaders/<name without ruga_>.h``,
-taking the shader's inputs in declaration order, one int per ``CONNECTION_FLAGS`` input it has, then the
-outputs; ``shaders/<name>.osl`` is the same kind of wrapper. So everything here comes from the compiled
-interface (oslquery: names, types, order, defaults, metadata) and the header's path: no OSL is parsed.
-``mx_<shader>`` includes the header, converts from MaterialX's types (vector3, vector2, color3), initialises
-each output to its .oso default (the body writes every output) and calls the body. The genosl file needs
-``include/`` on the OSL include path, as the shaders do.
+shader's body is a function in a header, ``<name>_shade(inputs, outputs)`` in
+``include/ruga/body/<name without ruga_>.h``, of two structs that group its parameters; beside it the macro
+``<NAME>_SHADE()`` fills the inputs by name from the parameters in scope and one local ``int <input>_connected``
+per ``CONNECTION_FLAGS`` input the shader has, calls the body and writes the outputs back by name.
+``shaders/<name>.osl`` expands the same macro. So everything here comes from the compiled interface (oslquery:
+names, types, order, defaults, metadata) and the header's path: no OSL is parsed, and no argument order is kept
+here. ``mx_<shader>`` includes the header, declares a local of the shader's type for each input (converted from
+MaterialX's types: vector3, vector2, color3) and each output (initialised to its .oso default; the body writes
+every output), expands the macro and copies the outputs out. The genosl file needs ``include/`` on the OSL include
+path, as the shaders do.
 
 Binding, by MaterialX's standard mechanisms (MaterialX Specification, "Geometric Properties"): ``st`` is a
 vector2 with ``defaultgeomprop="UV0"`` (a predefined geomprop: texcoord index 0). The rest pose is no standard
@@ -51,9 +54,12 @@ import sys
 import tempfile
 from typing import Any
 
-from ..site.errors import RugaError
+from ..contract.command import module_main
 from ..contract.network import layer_connections, network_order
-from ..site.paths import INCLUDE_DIR, REPO_ROOT, build_dir
+from ..io.atomic import atomic_output
+from ..site.bpyenv import ensure_bpy_site
+from ..site.errors import RugaError
+from ..site.paths import INCLUDE_DIR, REPO_ROOT, available_shaders, build_dir
 
 LIBRARY = "ruga"
 #: OSL type -> MaterialX type
@@ -66,8 +72,8 @@ GENOSL_TYPES = {"float": "float", "integer": "int", "string": "string", "color3"
 GEOM_BINDINGS = {"Pref": ("vector3", None), "__Pref": ("vector3", None), "st": ("vector2", "UV0")}
 #: the primvar the --check document binds to Pref through a geompropvalue node
 REST_PRIMVAR = "Pref"
-#: inputs the body function is told are connected (a trailing int argument after the inputs): the .osl passes
-#: isconnected(); genosl, which has none (a connected input is a local there), passes this expression of it: an
+#: inputs the body is told are connected (the local int <input>_connected its macro reads): the .osl sets it to
+#: isconnected(); genosl, which has none (a connected input is a local there), to this expression of it: an
 #: unconnected base_gradient is the zero default, and a connected zero gradient means a flat layer below, where
 #: differentiating base_height gives the same zero (a shading-time test: OSL cannot fold the other branch away)
 CONNECTION_FLAGS = {"base_gradient": "dot({v}, {v}) > 0.0"}
@@ -101,11 +107,17 @@ def _mx_port(p: dict[str, Any]) -> str:
 
 
 def body_header(name: str) -> str:
-    """The include path of a shader's body (``ruga_wrinkles`` -> ``ruga/shaders/wrinkles.h``), checked."""
-    rel = f"ruga/shaders/{name[len('ruga_'):] if name.startswith('ruga_') else name}.h"
+    """The include path of a shader's body (``ruga_wrinkles`` -> ``ruga/body/wrinkles.h``), checked."""
+    rel = f"ruga/body/{name[len('ruga_'):] if name.startswith('ruga_') else name}.h"
     if not os.path.isfile(os.path.join(INCLUDE_DIR, rel)):
         raise RugaError(f"{name}: its body {os.path.join('include', rel)} (function {name}_shade) does not exist")
     return rel
+
+
+def body_macro(name: str) -> str:
+    """The macro that calls a shader's body from the parameters in scope (``ruga_wrinkles`` ->
+    ``RUGA_WRINKLES_SHADE``)."""
+    return f"{name.upper()}_SHADE"
 
 
 def _osl_literal(t: str, v: Any) -> str:
@@ -142,21 +154,19 @@ def function_source(info: dict[str, Any]) -> str:
                 locals_.append(f"    {t} {n} = {t}({n}_in);")
             else:
                 locals_.append(f"    {t} {n} = {n}_in;")
-    call = [p["name"] for p in params if not p["output"]]
-    call += [CONNECTION_FLAGS[n].format(v=n) for n in CONNECTION_FLAGS if n in names]
-    call += [p["name"] for p in params if p["output"]]
+    flags = [f"    int {n}_connected = {CONNECTION_FLAGS[n].format(v=n)};" for n in CONNECTION_FLAGS if n in names]
     return (f"// Generated by tools/ruga mtlx from {name}.oso: do not edit.\n"
             f"// MaterialX genosl implementation of ND_{name}: a wrapper over {name}_shade() ({header}).\n"
             f"#include \"{header}\"\n\n"
             f"// Called by MaterialX: inputs in nodedef order, then the outputs.\n"
-            f"void mx_{name}(" + ",\n        ".join(args) + ")\n{\n" + "\n".join(locals_) + "\n"
-            f"    {name}_shade(" + ", ".join(call) + ");\n" + "\n".join(copies) + "\n}\n")
+            f"void mx_{name}(" + ",\n        ".join(args) + ")\n{\n" + "\n".join(locals_ + flags) + "\n"
+            f"    {body_macro(name)}();\n" + "\n".join(copies) + "\n}\n")
 
 
 # ------------------------------------------------------------------------------------------- MaterialX
 def _materialx(need_gen: bool) -> Any:
     try:
-        import MaterialX as mx
+        import MaterialX as mx  # bpy's own library: on the path once site.bpyenv puts bpy's site first
     except ImportError:
         mx = None
     if mx is not None and need_gen:
@@ -166,10 +176,8 @@ def _materialx(need_gen: bool) -> Any:
         except ImportError:
             mx = None
     if mx is None and not need_gen:
-        from ..site.bpyenv import ensure_bpy_site
-
         ensure_bpy_site()
-        import MaterialX as mx
+        import MaterialX as mx  # bpy's own library: on the path once site.bpyenv puts bpy's site first
     if mx is None:
         raise RugaError("MaterialX code generation needs the PyPI 'MaterialX' wheel with genosl (bpy's embedded "
                         "MaterialX has none): re-run 'cmake -S . -B build' to install requirements/render.txt")
@@ -264,7 +272,6 @@ def build_library(data: dict[str, Any], out_dir: str) -> list[str]:
         im.setAttribute("file", f"mx_{name}.osl")
         im.setAttribute("function", f"mx_{name}")
         im.setAttribute("target", "genosl")
-    from ..io.atomic import atomic_output
 
     for path, doc in ((os.path.join(lib, "ruga_defs.mtlx"), defs), (os.path.join(gen, "ruga_genosl_impl.mtlx"), impls)):
         with atomic_output(path) as tmp:
@@ -297,7 +304,9 @@ def _no_pragma_once(text: str) -> str:
 def check_library(out_dir: str, data: dict[str, Any], keep: str | None = None) -> list[str]:
     """Validate the library and compile the OSL MaterialX generates from it; return report lines."""
     mx = _materialx(need_gen=True)
+    # bpy's own library: on the path once site.bpyenv puts bpy's site first
     from MaterialX import PyMaterialXGenOsl as mx_gen_osl
+    # bpy's own library: on the path once site.bpyenv puts bpy's site first
     from MaterialX import PyMaterialXGenShader as mx_gen_shader
 
     lib = os.path.join(out_dir, LIBRARY)
@@ -411,8 +420,6 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..site.paths import available_shaders
-
     shaders = args.shaders or available_shaders()
     if not shaders:
         raise RugaError("no shaders built yet: run 'cmake --build build'")
@@ -430,8 +437,6 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m rugakit.emit.mtlx`` (what ``tools/ruga mtlx`` runs)."""
-    from ..contract.command import module_main
-
     return module_main("mtlx", build_parser, run, argv)
 
 

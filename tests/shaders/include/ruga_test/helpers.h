@@ -7,9 +7,9 @@
 #ifndef RUGA_TEST_HELPERS_H
 #define RUGA_TEST_HELPERS_H
 
-#include "ruga/math/sym2.h"
-#include "ruga/noise/hash.h"
-#include "ruga/util/enum.h"
+#include "ruga/core/enum.h"
+#include "ruga/core/hash.h"
+#include "ruga/core/sym2.h"
 
 // A stream of random numbers for one cell: state starts at hash(cell, seed), each call advances it.
 float ruga_test_rand(output int state)

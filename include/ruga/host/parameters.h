@@ -1,20 +1,25 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Copyright Contributors to the Ruga Project.
 //
-// What both shaders share: the parameter and output blocks they declare alike (in the style of appleseed's
-// MAYA_*_PARAMETERS blocks: one definition, expanded into each shader's parameter list, so the oslquery
-// interface, the MaterialX nodedefs, the USD materials and the add-on all see one text), the noise-space
-// enum and the binding step with its warnings. The shader bodies (ruga/shaders/wrinkles.h,
-// ruga/shaders/microstructure.h) are functions of their inputs and outputs; shaders/*.osl and the generated
-// MaterialX genosl functions (tools/rugakit/emit/mtlx.py) are thin wrappers that declare the parameters and call
-// them. The blocks carry no // comments (a line comment would end the macro): the help strings document them.
+// What the shaders share at their interface: the parameter and output blocks they declare alike (in the style of
+// appleseed's MAYA_*_PARAMETERS blocks: one definition, expanded into each shader's parameter list, so the oslquery
+// interface, the MaterialX nodedefs, the USD materials and the add-on all see one text), and the structs the
+// bodies take them in. The blocks carry no // comments (a line comment would end the macro): the help strings
+// document them.
+//
+// A body (include/ruga/body/<shader>.h) is a function <shader>_shade(inputs, outputs) of two structs that group
+// its parameters by what they are; RUGA_<SHADER>_SHADE() fills the inputs from the parameters in scope, by name,
+// calls it and writes the outputs back. shaders/<shader>.osl and the MaterialX genosl wrapper
+// (tools/rugakit/emit/mtlx.py) both expand it where they declare the parameters, so no argument order is kept by
+// hand. tests/tools/test_osl_bodies.py checks each gathering against the compiled interface.
 
-#ifndef RUGA_SHADERS_COMMON_H
-#define RUGA_SHADERS_COMMON_H
+#ifndef RUGA_HOST_PARAMETERS_H
+#define RUGA_HOST_PARAMETERS_H
 
-#include "ruga/deform/binding.h"
-#include "ruga/deform/strain.h"
-#include "ruga/util/enum.h"
+// RUGA_IN(S, N): the parameter N into the field N of struct S; RUGA_OUT(S, N): the field N of S into the output N.
+// The field and the parameter are one token, so no value can reach another field.
+#define RUGA_IN(S, N) S.N = N;
+#define RUGA_OUT(S, N) N = S.N;
 
 // Rest pose, UV map and their spaces (binding.h): the first four parameters of every Ruga shader.
 #define RUGA_GEOMETRY_PARAMETERS \
@@ -112,55 +117,68 @@
         [[ string label = "UV Binding", float min = 1, float max = 3, \
            string help = "Which UV map was used: 1 the UV parameter, 2 the st / uv primvar, 3 the renderer's u, v." ]]
 
-// noise_space: 0 rest, 1 uv; an unknown name is an error naming the shader, and "rest" is used.
-int ruga_noise_space(string shader, string name)
-{
-    return ruga_enum(shader, "noise_space", name, "rest", "uv", "", "", "");
-}
+// RUGA_GEOMETRY_PARAMETERS as a body takes them.
+struct ruga_geometry_inputs {
+    point Pref;
+    point st;
+    string pref_space;
+    string uv_source;
+};
 
-// The binding of RUGA_GEOMETRY_PARAMETERS (binding.h): parse the two enums (errors name the shader), bind,
-// and warn once (OSL drops repeats of an identical message) when the UV map falls back to u, v or no rest
-// pose is found; warn_rest = 0 skips the latter, and no_rest says what the shader does without one.
-ruga_binding ruga_shader_bind(string shader, point Pref, point st, string pref_space, string uv_source,
-                              int warn_rest, string no_rest)
-{
-    // the space names are the options themselves
-    string space = ruga_enum(shader, "pref_space", pref_space, "object", "world", "common", "", "") ? pref_space : "object";
-    int uv_mode = ruga_enum(shader, "uv_source", uv_source, "auto", "st", "primvar", "uv", "");  // RUGA_UV_*
-    ruga_binding bind = ruga_bind(P, Pref, space, st, uv_mode);
-    if (uv_mode == RUGA_UV_AUTO && bind.uv_source == RUGA_UV_UV)
-        warning("%s: no UV map: the UV (st) parameter is not bound and no st or uv primvar was found; using the "
-                "renderer's u, v", shader);
-    if (warn_rest && bind.rest_source == RUGA_REST_NONE)
-        warning("%s: no rest pose: the Rest Position (Pref) parameter is not bound and no Pref, __Pref, pref or "
-                "rest_position attribute was found; %s", shader, no_rest);
-    return bind;
-}
+#define RUGA_GEOMETRY_IN(S) RUGA_IN(S, Pref) RUGA_IN(S, st) RUGA_IN(S, pref_space) RUGA_IN(S, uv_source)
 
-// The deformation analysis (strain.h) from the strain source of RUGA_STRAIN_SOURCE_PARAMETERS: the host's
-// per-vertex Green-Lagrange tensor when it is bound (auto) or asked for (vertex) and usable, else the Jacobians
-// of P and the rest pose. vertex: 1 when the per-vertex tensor was used (the shaders' strain_binding). Asked for
-// but unusable (unbound, not finite, I + 2E not positive definite on the surface), it warns, naming the shader.
-ruga_deformation ruga_shader_strain(string shader, ruga_binding bind, point uvp, string strain_source,
-                                    vector strain_diag, vector strain_offdiag, int model, int measure,
-                                    output int vertex)
-{
-    int source = ruga_enum(shader, "strain_source", strain_source, "auto", "derivatives", "vertex", "", "");
-    vertex = source != RUGA_STRAIN_DERIVATIVES && bind.rest_source != RUGA_REST_NONE &&
-             ruga_strain_bound(strain_diag, strain_offdiag);
-    ruga_deformation d;
-    if (vertex) {
-        d = ruga_deformation_analysis_green(bind.p_def, bind.p_rest, uvp, strain_diag, strain_offdiag, model, measure);
-        vertex = d.valid;
-    }
-    if (!vertex) {
-        d = ruga_deformation_analysis(bind.p_def, bind.p_rest, uvp, model, measure);
-        if (source == RUGA_STRAIN_VERTEX)
-            warning("%s: strain_source is vertex but no usable per-vertex strain is bound (Strain Diagonal and "
-                    "Off-Diagonal from the strain_diag and strain_offdiag primvars, finite, with I + 2E positive "
-                    "definite); strain from the derivatives", shader);
-    }
-    return d;
-}
+// RUGA_STRAIN_SOURCE_PARAMETERS as a body takes them.
+struct ruga_strain_source_inputs {
+    string strain_source;
+    vector strain_diag;
+    vector strain_offdiag;
+};
 
-#endif  // RUGA_SHADERS_COMMON_H
+#define RUGA_STRAIN_SOURCE_IN(S) RUGA_IN(S, strain_source) RUGA_IN(S, strain_diag) RUGA_IN(S, strain_offdiag)
+
+// RUGA_NOISE_SPACE_PARAMETERS as a body takes them.
+struct ruga_noise_space_inputs {
+    string noise_space;
+    float uv_scale;
+};
+
+#define RUGA_NOISE_SPACE_IN(S) RUGA_IN(S, noise_space) RUGA_IN(S, uv_scale)
+
+// The layer below (RUGA_LAYER_PARAMETERS, or parameters of the same names): its height and st gradient, whether the
+// gradient is connected (the wrapper's int base_gradient_connected: isconnected(base_gradient) in the .osl), and
+// the specular roughness of the smooth surface.
+struct ruga_layer_inputs {
+    float base_height;
+    vector base_gradient;
+    int base_gradient_connected;
+    float base_roughness;
+};
+
+#define RUGA_LAYER_IN(S) \
+    RUGA_IN(S, base_height) RUGA_IN(S, base_gradient) RUGA_IN(S, base_gradient_connected) RUGA_IN(S, base_roughness)
+
+// What every layer outputs: its height (the layer below's included), that height's st gradient for the layer
+// above, and the shading it implies (shading/layer.h writes all but the height; RUGA_ANISOTROPY_OUTPUTS).
+struct ruga_layer_outputs {
+    float height;
+    vector height_gradient;
+    normal bump_normal;
+    float roughness;
+    float anisotropy;
+    vector aniso_direction;
+    normal specular_normal;
+};
+
+#define RUGA_LAYER_OUT(S) \
+    RUGA_OUT(S, height) RUGA_OUT(S, height_gradient) RUGA_OUT(S, bump_normal) RUGA_OUT(S, roughness) \
+    RUGA_OUT(S, anisotropy) RUGA_OUT(S, aniso_direction) RUGA_OUT(S, specular_normal)
+
+// RUGA_BINDING_OUTPUTS.
+struct ruga_binding_outputs {
+    float rest_binding;
+    float uv_binding;
+};
+
+#define RUGA_BINDING_OUT(S) RUGA_OUT(S, rest_binding) RUGA_OUT(S, uv_binding)
+
+#endif  // RUGA_HOST_PARAMETERS_H

@@ -6,8 +6,8 @@
 // uniform strings the runtime optimiser folds a parse to a constant (bakes are bit-identical to hand-written
 // constants), so it costs nothing per shading point.
 
-#ifndef RUGA_UTIL_ENUM_H
-#define RUGA_UTIL_ENUM_H
+#ifndef RUGA_CORE_ENUM_H
+#define RUGA_CORE_ENUM_H
 
 // Index of value among the options o0..o4, or -1. (One return at the end: OSL's runtime optimiser folds the
 // comparisons of uniform strings through straight-line assignments; an early return keeps the code.)
@@ -48,4 +48,4 @@ int ruga_enum(string shader, string param, string value, string o0, string o1, s
     return i;
 }
 
-#endif  // RUGA_UTIL_ENUM_H
+#endif  // RUGA_CORE_ENUM_H

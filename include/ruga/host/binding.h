@@ -36,8 +36,8 @@
 // parameter's default is therefore a constant: a default of point(u, v, 0) would vary and pass for a bound
 // UV map.
 
-#ifndef RUGA_DEFORM_BINDING_H
-#define RUGA_DEFORM_BINDING_H
+#ifndef RUGA_HOST_BINDING_H
+#define RUGA_HOST_BINDING_H
 
 // rest_binding output values
 #define RUGA_REST_NONE 0
@@ -140,8 +140,8 @@ int ruga_bind_uv(point st, int source, output point uv)
 
 // Object space and its mean length scale from one matrix fetch: M^-1 (common to object, what
 // transform("object", P) fetches) and s = |det M|^(1/3) = |det M^-1|^(-1/3) (1 where the renderer has no
-// object space). A renderer hands a shader a matrix by copying it (Cycles: about 35 ns a fetch), and the scale
-// and P's transform each fetched their own until this shared one.
+// object space). One fetch serves both: a renderer hands a shader a matrix by copying it (Cycles: about 35 ns a
+// fetch).
 int ruga_object_space(output matrix to_object, output float scale)
 {
     scale = 1.0;
@@ -189,4 +189,4 @@ ruga_binding ruga_bind(point Pdef, point Pref, string pref_space, point st, int 
     return b;
 }
 
-#endif  // RUGA_DEFORM_BINDING_H
+#endif  // RUGA_HOST_BINDING_H

@@ -46,6 +46,7 @@ this process never puts bpy's MaterialX on ``sys.path`` first.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import re
@@ -166,7 +167,7 @@ def function_source(info: dict[str, Any]) -> str:
 # ------------------------------------------------------------------------------------------- MaterialX
 def _materialx(need_gen: bool) -> Any:
     try:
-        import MaterialX as mx  # bpy's own library: on the path once site.bpyenv puts bpy's site first
+        import MaterialX as mx  # the PyPI wheel (with genosl) where installed: this process keeps bpy's site off
     except ImportError:
         mx = None
     if mx is not None and need_gen:
@@ -301,17 +302,9 @@ def _no_pragma_once(text: str) -> str:
                   text, flags=re.M)
 
 
-def check_library(out_dir: str, data: dict[str, Any], keep: str | None = None) -> list[str]:
-    """Validate the library and compile the OSL MaterialX generates from it; return report lines."""
-    mx = _materialx(need_gen=True)
-    # bpy's own library: on the path once site.bpyenv puts bpy's site first
-    from MaterialX import PyMaterialXGenOsl as mx_gen_osl
-    # bpy's own library: on the path once site.bpyenv puts bpy's site first
-    from MaterialX import PyMaterialXGenShader as mx_gen_shader
-
-    lib = os.path.join(out_dir, LIBRARY)
-    report: list[str] = []
-    libs, search = _stdlib(mx)
+def _validate_files(mx: Any, lib: str, libs: Any) -> list[str]:
+    """Read and validate the library's two documents over the standard libraries; return report lines."""
+    report = []
     for rel in ("ruga_defs.mtlx", os.path.join("genosl", "ruga_genosl_impl.mtlx")):
         path = os.path.join(lib, rel)
         doc = mx.createDocument()
@@ -324,23 +317,20 @@ def check_library(out_dir: str, data: dict[str, Any], keep: str | None = None) -
         if not ok:
             raise RugaError(f"{path}: MaterialX validation failed: {msg.strip()}")
         report.append(f"valid: {path}")
-    mx.loadLibrary(mx.FilePath(os.path.join(lib, "ruga_defs.mtlx")), libs)
-    mx.loadLibrary(mx.FilePath(os.path.join(lib, "genosl", "ruga_genosl_impl.mtlx")), libs)
-    data = dict(data, shaders=network_order(data["shaders"]))
-    names = [s["name"] for s in data["shaders"]]
-    for n in names:
-        nd = libs.getNodeDef(f"ND_{n}")
-        if nd is None or nd.getImplementation("genosl") is None:
-            raise RugaError(f"ND_{n} has no genosl implementation after loading the library")
-    # a document using every node, layered like the beauty network (later shaders fed by earlier ones)
+    return report
+
+
+def _layered_document(mx: Any, libs: Any, shaders: list[dict[str, Any]]) -> tuple[Any, list[tuple[Any, Any]]]:
+    """A document using every node, layered like the beauty network (later shaders fed by earlier ones, in
+    ``shaders``' order), the rest pose bound through a geompropvalue; returns it and its (node, interface) pairs."""
     doc = mx.createDocument()
     doc.importLibrary(libs)
-    nodes = []
+    nodes: list[tuple[Any, Any]] = []
     rest = doc.addNode("geompropvalue", "rest_pose", "vector3")  # the standard binding of a named primvar
     rest.setInputValue("geomprop", REST_PRIMVAR)
-    for n, info in zip(names, data["shaders"]):
-        nd = libs.getNodeDef(f"ND_{n}")
-        node = doc.addNodeInstance(nd, n)
+    for info in shaders:
+        nd = libs.getNodeDef(f"ND_{info['name']}")
+        node = doc.addNodeInstance(nd, info["name"])
         if nd.getInput("Pref") is not None:
             node.addInput("Pref", "vector3").setConnectedNode(rest)
         if nodes:
@@ -350,62 +340,86 @@ def check_library(out_dir: str, data: dict[str, Any], keep: str | None = None) -
                 node.addInput(inp, nd.getInput(inp).getType()).setConnectedNode(prev)
                 node.getInput(inp).setOutputString(out)
         nodes.append((node, info))
+    return doc, nodes
+
+
+def _staged_genosl_include(mx: Any, search: Any, work: str) -> str | None:
+    """A copy of MaterialX's genosl include folder without ``#pragma once`` (see _no_pragma_once), in ``work``."""
+    found = None
+    for folder in search.asString().split(mx.PATH_LIST_SEPARATOR):
+        cand = os.path.join(folder, "libraries", "stdlib", "genosl", "include")
+        if os.path.isdir(cand):
+            found = cand
+    if found is None:
+        return None
+    staged = os.path.join(work, "genosl_include")
+    os.makedirs(staged, exist_ok=True)
+    for f in os.listdir(found):
+        with open(os.path.join(found, f), encoding="utf-8") as fh:
+            text = fh.read()
+        with open(os.path.join(staged, f), "w", encoding="utf-8") as fh:
+            fh.write(_no_pragma_once(text))
+    return staged
+
+
+def _compile_generated(gen: Any, ctx: Any, node: Any, work: str, lib: str, genosl_include: str | None) -> str:
+    """Generate the OSL shader of one node (all its outputs) and compile it with ``tools/ruga oslc``; return the
+    report line."""
+    shader_name = f"mx_{node.getName()}"
+    try:
+        shader = gen.generate(shader_name, node, ctx)
+    except Exception as exc:
+        raise RugaError(f"MaterialX genosl failed for {node.getName()}: {exc}") from None
+    osl = os.path.join(work, shader_name + ".osl")
+    with open(osl, "w", encoding="utf-8") as fh:
+        fh.write(_no_pragma_once(shader.getSourceCode("pixel")))
+    oso = os.path.join(work, shader_name + ".oso")
+    includes = ["-I", genosl_include] if genosl_include else []
+    includes += ["-I", INCLUDE_DIR, "-I", os.path.join(lib, "genosl")]
+    proc = subprocess.run([os.path.join(REPO_ROOT, "tools", "ruga"), "oslc", *includes, "-o", oso, osl],
+                          capture_output=True, text=True, env=dict(os.environ, RUGA_BUILD_DIR=build_dir()))
+    if proc.returncode != 0:
+        raise RugaError(f"generated {osl} does not compile: {proc.stderr.strip()}")
+    return f"compiled: genosl shader for node {node.getName()} -> {os.path.basename(oso)}"
+
+
+def check_library(out_dir: str, data: dict[str, Any], keep: str | None = None) -> list[str]:
+    """Validate the library and compile the OSL MaterialX generates from it; return report lines."""
+    mx = _materialx(need_gen=True)
+    # the PyPI wheel's code generators, imported here: _materialx has checked that this MaterialX has them
+    from MaterialX import PyMaterialXGenOsl as mx_gen_osl
+    from MaterialX import PyMaterialXGenShader as mx_gen_shader
+
+    lib = os.path.join(out_dir, LIBRARY)
+    libs, search = _stdlib(mx)
+    report = _validate_files(mx, lib, libs)
+    mx.loadLibrary(mx.FilePath(os.path.join(lib, "ruga_defs.mtlx")), libs)
+    mx.loadLibrary(mx.FilePath(os.path.join(lib, "genosl", "ruga_genosl_impl.mtlx")), libs)
+    shaders = network_order(data["shaders"])
+    names = [s["name"] for s in shaders]
+    for n in names:
+        nd = libs.getNodeDef(f"ND_{n}")
+        if nd is None or nd.getImplementation("genosl") is None:
+            raise RugaError(f"ND_{n} has no genosl implementation after loading the library")
+    doc, nodes = _layered_document(mx, libs, shaders)
     ok, msg = doc.validate()
     if not ok:
         raise RugaError(f"a document using the Ruga nodes does not validate: {msg.strip()}")
     report.append(f"valid: document instancing {', '.join(names)}")
     gen = mx_gen_osl.OslShaderGenerator.create()
     ctx = mx_gen_shader.GenContext(gen)
-    ctx.registerSourceCodeSearchPath(search)
-    ctx.registerSourceCodeSearchPath(mx.FilePath(os.path.join(lib, "genosl")))
-    ctx.registerSourceCodeSearchPath(mx.FilePath(INCLUDE_DIR))
+    for folder in (search, mx.FilePath(os.path.join(lib, "genosl")), mx.FilePath(INCLUDE_DIR)):
+        ctx.registerSourceCodeSearchPath(folder)
     ctx.getOptions().shaderInterfaceType = mx_gen_shader.ShaderInterfaceType.SHADER_INTERFACE_COMPLETE
-    genosl_include = None
-    for folder in search.asString().split(mx.PATH_LIST_SEPARATOR):
-        cand = os.path.join(folder, "libraries", "stdlib", "genosl", "include")
-        if os.path.isdir(cand):
-            genosl_include = cand
-    tmp_owner = None
-    if keep:
-        os.makedirs(keep, exist_ok=True)
-        work = keep
-    else:
-        tmp_owner = tempfile.TemporaryDirectory(prefix="ruga-mtlx-")
-        work = tmp_owner.name
-    try:
-        if genosl_include:  # a copy without '#pragma once' (see _no_pragma_once)
-            staged = os.path.join(work, "genosl_include")
-            os.makedirs(staged, exist_ok=True)
-            for f in os.listdir(genosl_include):
-                with open(os.path.join(genosl_include, f), encoding="utf-8") as fh:
-                    text = fh.read()
-                with open(os.path.join(staged, f), "w", encoding="utf-8") as fh:
-                    fh.write(_no_pragma_once(text))
-            genosl_include = staged
+    with contextlib.ExitStack() as stack:
+        if keep:
+            os.makedirs(keep, exist_ok=True)
+            work = keep
+        else:
+            work = stack.enter_context(tempfile.TemporaryDirectory(prefix="ruga-mtlx-"))
+        genosl_include = _staged_genosl_include(mx, search, work)
         # one shader per node, all its outputs (the last node pulls the whole layered network)
-        for node, _info in nodes:
-            shader_name = f"mx_{node.getName()}"
-            try:
-                shader = gen.generate(shader_name, node, ctx)
-            except Exception as exc:
-                raise RugaError(f"MaterialX genosl failed for {node.getName()}: {exc}") from None
-            code = _no_pragma_once(shader.getSourceCode("pixel"))
-            osl = os.path.join(work, shader_name + ".osl")
-            with open(osl, "w", encoding="utf-8") as fh:
-                fh.write(code)
-            oso = os.path.join(work, shader_name + ".oso")
-            cmd = [os.path.join(REPO_ROOT, "tools", "ruga"), "oslc", "-I", INCLUDE_DIR,
-                   "-I", os.path.join(lib, "genosl"), "-o", oso, osl]
-            if genosl_include:
-                cmd[2:2] = ["-I", genosl_include]
-            proc = subprocess.run(cmd, capture_output=True, text=True,
-                                  env=dict(os.environ, RUGA_BUILD_DIR=build_dir()))
-            if proc.returncode != 0:
-                raise RugaError(f"generated {osl} does not compile: {proc.stderr.strip()}")
-            report.append(f"compiled: genosl shader for node {node.getName()} -> {os.path.basename(oso)}")
-    finally:
-        if tmp_owner is not None:
-            tmp_owner.cleanup()
+        report += [_compile_generated(gen, ctx, node, work, lib, genosl_include) for node, _info in nodes]
     return report
 
 

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""NumPy/SciPy references for the fold mechanics and morphology (include/ruga/deform/response.h,
+"""NumPy/SciPy references for the fold mechanics and morphology (include/ruga/response/film.h,
 include/ruga/noise/folds.h, the elongated kernel of include/ruga/noise/gabor.h), written from the formulas,
 not from the shader code: exact elliptic integrals where the shader uses Ramanujan's approximation and
 bisection, Gauss-Hermite quadrature where the header quotes constants, direct 2D integrals of the kernel.
@@ -162,7 +162,7 @@ def _gh_root(c: float, x: np.ndarray, w: np.ndarray) -> float:
 def fold_rms_start_fit(deg: int = 5, nodes: int = 12) -> np.ndarray:
     """Coefficients (highest power first) of the least-squares polynomial P with k(c) ~ sqrt(1 - c^2) P(c), k the
     root of the `nodes`-point Gauss-Hermite arc E sqrt(c^2 + k^2 Z^2) = 1, at 500 points of c in [0.001, 0.999]:
-    the start of response.h's one Newton step."""
+    the start of film.h's one Newton step."""
     x, w = _gauss_hermite(nodes)
     cs = np.linspace(0.001, 0.999, 500)
     g = np.array([_gh_root(c, x, w) for c in cs]) / np.sqrt(1 - cs * cs)
@@ -188,7 +188,7 @@ def fold_rms_newton_error(eps, eps_cr: float, steps: int = 1, start: np.ndarray 
 
 def gauss_hermite_fold_rms(eps, h: float, r: float, nodes: int = 12) -> np.ndarray:
     """gaussian_fold_rms with the arc integral replaced by the `nodes`-point Gauss-Hermite rule the shader uses,
-    solved to convergence (30 Newton steps): what response.h's start + one step should reproduce to float
+    solved to convergence (30 Newton steps): what film.h's start + one step should reproduce to float
     rounding."""
     x, w = _gauss_hermite(nodes)
     lam, ecr = wavelength(h, r), critical_strain(r)
@@ -347,7 +347,7 @@ def ring_crest_angles(g: np.ndarray, side: float, centre: tuple[float, float], t
     return angles
 
 
-# The phasor fold field (include/ruga/noise/phasor.h; response.h (7)).
+# The phasor fold field (include/ruga/noise/phasor.h; response/film.h (7)).
 
 PHASOR_HARMONICS = 4
 

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""NumPy reference of include/ruga/noise/hash.h (bit-exact), used by tests and tools.
+"""NumPy reference of include/ruga/core/hash.h (bit-exact), used by tests and tools.
 
 All arithmetic is on uint32 arrays: wrapping multiplication and logical shifts, which is what the OSL
 header computes with signed ints.
@@ -69,7 +69,7 @@ def cell_seed(ix, iy, iz, seed) -> np.ndarray:
 
 # ------------------------------------------------------------------------------------------------ Worley
 # Reference of include/ruga/noise/worley.h: the same feature points (same hash, same bits), distances by
-# brute force over a cube of cells large enough for any of the metrics (see worley.h for the bound).
+# brute force over a cube of cells large enough for any of the metrics (docs/derivations/worley.md proves the bound).
 
 METRICS = ("euclidean", "squared", "manhattan", "chebyshev", "minkowski")
 
@@ -112,7 +112,7 @@ def metric_distance(d, metric: str, exponent: float = 2.0) -> np.ndarray:
 def search_radius(metric: str, exponent: float = 2.0) -> int:
     """Cells (per axis, each side) a brute-force search needs: one more than worley.h's bound on f3.
 
-    worley.h proves f3 <= 3 for every metric with Minkowski exponent >= 1 (squared: f3 <= 3.5, reach
+    docs/derivations/worley.md proves f3 <= 3 for every metric with Minkowski exponent >= 1 (squared: f3 <= 3.5, reach
     sqrt(3.5)) and f3 <= 3^(1/p) below; a cell offset by k along an axis is at least k - 1 away along it.
     """
     if metric == "minkowski" and exponent < 1:
@@ -174,7 +174,7 @@ def furrow_x(f: np.ndarray, v: np.ndarray, metric: str, i: int, j: int, distance
 
 
 def soft_step(edge: float | np.ndarray, x: np.ndarray, soft: float | np.ndarray) -> np.ndarray:
-    """The unfiltered step of Eq. 6 (include/ruga/util/aastep.h): hard (x >= edge) where soft is 0, else a linear
+    """The unfiltered step of Eq. 6 (include/ruga/filter/aastep.h): hard (x >= edge) where soft is 0, else a linear
     ramp ``soft`` wide centred on the edge (edge and soft may vary per point)."""
     x, edge, soft = (np.asarray(a, np.float64) for a in (x, edge, soft))
     ramp = np.clip((x - edge) / np.where(soft > 0, soft, 1.0) + 0.5, 0.0, 1.0)

@@ -173,8 +173,9 @@ def test_fuzz_outputs_finite_and_in_range(shader):
             sparams = {p["name"]: _random_value(rng, p) for p in strings} if variant else {}
             session.set_shader(iface, sparams)
             tried += _wire_per_face(session, iface, numeric, rng)
+            imgs = session.bake_outputs(outputs, RES, RES)  # float outputs three to a bake
             for out in outputs:
-                img = session.bake(out, RES, RES)
+                img = imgs[out]
                 if reference is not None and out == "height" and variant == 0:
                     # the per-face wiring must reach the shader: hostile parameters change the height
                     assert not np.array_equal(img, reference), "per-face parameters did not reach the shader"

@@ -3,8 +3,9 @@
 """A ``ruga`` command process kept for many commands, so a caller that runs many short bakes (the shader tests'
 runner, ``ruga regress``) pays Python's and Blender's start-up once instead of once a bake.
 
-``python -m rugakit.worker`` reads one JSON array per line on stdin, a command's arguments as ``tools/ruga``
-takes them (``["bake", "elbow", ...]``), runs it as ``tools/ruga`` would (:func:`rugakit.cli.main`: every session
+``python -m rugakit.worker`` reads one JSON object per line on stdin, ``{"argv", "cwd", "env"}``: a command's
+arguments as ``tools/ruga`` takes them (``["bake", "elbow", ...]``), the directory and environment it runs in; it
+runs it as ``tools/ruga`` would (:func:`rugakit.cli.main`: every session
 starts from Blender's factory settings, so one command leaves nothing to the next) and answers one JSON line on
 stdout, ``{"returncode", "stdout", "stderr"}``: what the command printed at the file-descriptor level (Blender's
 and OSL's own lines included). Its stdout carries nothing else; it exits at the end of its input. The caller's
@@ -24,11 +25,16 @@ from .site.fdio import captured_streams
 
 
 def serve(commands: Any, reply: Any) -> None:
-    """Run each command line of ``commands`` (JSON arrays) and write its answer to ``reply``."""
+    """Run each command line of ``commands`` (JSON objects) and write its answer to ``reply``."""
     for line in commands:
         if not line.strip():
             continue
-        argv = json.loads(line)
+        command = json.loads(line)
+        argv = command["argv"]
+        os.chdir(command.get("cwd") or os.getcwd())
+        if "env" in command:
+            os.environ.clear()
+            os.environ.update(command["env"])
         with captured_streams() as streams:
             try:
                 code = int(ruga_main(argv) or 0)

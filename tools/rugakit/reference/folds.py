@@ -30,7 +30,7 @@ def sqrt_law_amplitude(eps, h: float, r: float):
 def _solve_amplitudes(eps, h: float, r: float, mean_arc_minus_one, lo: float) -> np.ndarray:
     """For each eps: 0 at or below eps_cr, else kappa (1 - eps_cr) lambda / (2 pi) with kappa the root in
     [lo, 4] of mean_arc_minus_one(c, kappa) = 0, c = (1 - eps) / (1 - eps_cr) (brentq)."""
-    from scipy.optimize import brentq
+    from scipy.optimize import brentq  # an evaluation dependency (requirements/eval.txt)
 
     lam, ecr = wavelength(h, r), critical_strain(r)
     out = []
@@ -48,7 +48,7 @@ def inextensible_amplitude(eps, h: float, r: float):
     """Amplitude A of the sinusoid whose arc over a rest wavelength is (1 - eps_cr) of it while it spans
     (1 - eps) of it: mean_theta sqrt(c^2 + kappa^2 sin^2) = 1, solved with SciPy's complete elliptic
     integral E(m) (mean = (2/pi) sqrt(c^2 + kappa^2) E(kappa^2/(c^2 + kappa^2))) and brentq."""
-    from scipy.special import ellipe
+    from scipy.special import ellipe  # an evaluation dependency (requirements/eval.txt)
 
     def F(c, k):
         a2 = c * c + k * k
@@ -58,7 +58,7 @@ def inextensible_amplitude(eps, h: float, r: float):
 
 
 def _gauss_hermite(n: int = 200):
-    from numpy.polynomial.hermite_e import hermegauss
+    from numpy.polynomial.hermite_e import hermegauss  # NumPy's submodule, loaded where it is used
 
     x, w = hermegauss(n)
     return x, w / w.sum()
@@ -137,14 +137,13 @@ def gaussian_fold_rms(eps, h: float, r: float):
     """rms height of a Gaussian fold field (rest wavelength lambda) whose mean arc over the rest length is the
     film's (1 - eps_cr) while spanning (1 - eps): E sqrt(c^2 + kappa^2 Z^2) = 1 by SciPy's quad and brentq,
     rms = kappa (1 - eps_cr) lambda / (2 pi)."""
-    from scipy.integrate import quad
+    from scipy.integrate import quad  # an evaluation dependency (requirements/eval.txt)
 
     def F(c, k):
         f = lambda z: np.sqrt(c * c + k * k * z * z) * np.exp(-0.5 * z * z)  # noqa: E731
         return 2.0 * quad(f, 0, np.inf)[0] / np.sqrt(2 * np.pi) - 1.0
 
     return _solve_amplitudes(eps, h, r, F, 1e-9)
-
 
 
 def _gh_newton_step(c: float, k: float, x: np.ndarray, w: np.ndarray) -> float:
@@ -269,7 +268,7 @@ def facet_seams(h: np.ndarray, face_index: np.ndarray) -> float:
     folds give ~0 (the strain, hence the fold direction, is constant per triangle: any change of direction
     between triangles shows here). face_index: (H, W) triangle of each pixel (-1 outside), as
     rugakit.reference.strain.rasterize_uv returns it for the triangulation the renderer used."""
-    from scipy.ndimage import minimum_filter, maximum_filter
+    from scipy.ndimage import minimum_filter, maximum_filter  # an evaluation dependency (requirements/eval.txt)
 
     lap = np.zeros_like(h)
     lap[1:-1, 1:-1] = np.abs(h[1:-1, 2:] + h[1:-1, :-2] + h[2:, 1:-1] + h[:-2, 1:-1] - 4.0 * h[1:-1, 1:-1])
@@ -292,7 +291,7 @@ def ring_resample(h: np.ndarray, side: float, centre: tuple[float, float], rho0:
     """A square bake h of a plane `side` across (centred on the origin, row 0 at the top) resampled on rings about
     `centre` (x, y): rows at polar angles in [-phi1, phi1] (from +y), columns at radii in [rho0, rho1] (bilinear).
     Returns (samples (nphi, nr), radii, angles)."""
-    from scipy.ndimage import map_coordinates
+    from scipy.ndimage import map_coordinates  # an evaluation dependency (requirements/eval.txt)
 
     n = h.shape[0]
     rho, phi = np.linspace(rho0, rho1, nr), np.linspace(-phi1, phi1, nphi)
@@ -380,7 +379,7 @@ def profile_fold_rms(eps, h: float, ratio: float, r: float, samples: int = 20001
     """rms height of the phasor field under the length condition: the profile's amplitude A (the first
     harmonic's) such that mean_phi sqrt(c^2 + kappa^2 p'(phi)^2) = 1, kappa = 2 pi f A / (1 - eps_cr), by
     Simpson's rule on `samples` points and brentq, times the profile's rms."""
-    from scipy.integrate import simpson
+    from scipy.integrate import simpson  # an evaluation dependency (requirements/eval.txt)
 
     phi = np.linspace(0.0, np.pi, samples)
     n = np.arange(1, PHASOR_HARMONICS + 1)[:, None]

@@ -365,18 +365,17 @@ class FrameBaker:
         job, written = self.job, []
         if pose and frame is not None:
             self.session.set_points(read_stage(job["scene"], frame))
-        for name, pattern in job["outputs"]:
-            path = pattern if frame is None else frame_path(pattern, frame)
-            for tile in tiles:
-                out = tile_path(path, tile)
+        for tile in tiles:  # the tile's outputs in one go: the float ones three to a bake (Session.bake_outputs)
+            baked = self.session.bake_outputs([name for name, _ in job["outputs"]], *job["res"], tile)
+            for name, pattern in job["outputs"]:
+                out = tile_path(pattern if frame is None else frame_path(pattern, frame), tile)
                 meta = metadata(job["iface"], job["scene"], frame, name, job["params"])
                 if job["udim"]:
                     meta["ruga:udim"] = str(tile)
-                data = self.session.bake(name, *job["res"], tile)
-                write_exr(out, data, meta)
+                write_exr(out, baked[name], meta)
                 written.append(out)
                 if job["png"]:
-                    written.append(write_preview(os.path.splitext(out)[0] + ".png", data))
+                    written.append(write_preview(os.path.splitext(out)[0] + ".png", baked[name]))
         return written
 
 

@@ -9,6 +9,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 
 from ..site.paths import REPO_ROOT, build_dir
 
@@ -20,28 +21,35 @@ class CommandWorker:
 
     def __init__(self) -> None:
         self._proc: subprocess.Popen | None = None
+        self._err = None  # the process's own stderr (what it prints between commands, or as it dies)
 
     def _start(self) -> subprocess.Popen:
         env = dict(os.environ, RUGA_BUILD_DIR=build_dir(),
                    PYTHONPATH=os.pathsep.join(filter(None, [os.path.join(REPO_ROOT, "tools"),
                                                             os.environ.get("PYTHONPATH")])))
+        self._err = tempfile.TemporaryFile(mode="w+")
         return subprocess.Popen([sys.executable, "-m", "rugakit.worker"], stdin=subprocess.PIPE,
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                                stdout=subprocess.PIPE, stderr=self._err, text=True, env=env)
 
-    def run(self, argv: list[str]) -> subprocess.CompletedProcess:
+    def run(self, argv: list[str], cwd: str | None = None) -> subprocess.CompletedProcess:
+        """``tools/ruga ARGV`` in the kept process, in ``cwd`` (default this one's) and this process's environment
+        as it is now."""
         if self._proc is None or self._proc.poll() is not None:
             self._proc = self._start()
         proc = self._proc
         try:
-            proc.stdin.write(json.dumps(argv) + "\n")
+            proc.stdin.write(json.dumps({"argv": argv, "cwd": os.path.abspath(cwd or os.getcwd()),
+                                         "env": dict(os.environ)}) + "\n")
             proc.stdin.flush()
             answer = proc.stdout.readline()
         except BrokenPipeError:
             answer = ""
         if not answer:  # the process died on this command
-            err = proc.stderr.read() if proc.stderr else ""
+            code = proc.wait() or -1
+            self._err.seek(0)
+            err = self._err.read()
             self._proc = None
-            return subprocess.CompletedProcess(argv, proc.wait() or -1, "", f"the ruga worker died: {err[-4000:]}")
+            return subprocess.CompletedProcess(argv, code, "", f"the ruga worker died: {err[-4000:]}")
         a = json.loads(answer)
         return subprocess.CompletedProcess(argv, a["returncode"], a["stdout"], a["stderr"])
 

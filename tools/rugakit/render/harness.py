@@ -251,12 +251,25 @@ class Session(ViewMixin):
         nt.links.new(emission.outputs["Emission"], out.inputs["Surface"])
         return mat
 
-    def _route(self, output: str) -> None:
+    def _route(self, output: str | tuple[str, ...]) -> None:
+        """Feed the Emission the bake reads: one output, or up to three float outputs as its x, y and z
+        (a Combine XYZ node: each value passes unchanged)."""
         nt = self.material.node_tree
         for link in list(self._emission.inputs["Color"].links):
             nt.links.remove(link)
         if output == COVERAGE:
             self._emission.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+        elif isinstance(output, tuple):
+            combine = nt.nodes.get("ruga_pack") or nt.nodes.new("ShaderNodeCombineXYZ")
+            combine.name = "ruga_pack"
+            for sock, name in zip(combine.inputs, output):
+                for link in list(sock.links):
+                    nt.links.remove(link)
+                nt.links.new(self._script.outputs[name], sock)
+            for sock in list(combine.inputs)[len(output):]:
+                for link in list(sock.links):
+                    nt.links.remove(link)
+            nt.links.new(combine.outputs["Vector"], self._emission.inputs["Color"])
         else:
             nt.links.new(self._script.outputs[output], self._emission.inputs["Color"])
 
@@ -283,10 +296,35 @@ class Session(ViewMixin):
     def bake(self, output: str, width: int, height: int, tile: int = 1001) -> np.ndarray:
         """Bake one output over UV space (UDIM `tile`: 1001 is st in [0, 1]^2, 1002 the tile to its right,
         1011 the one above); return (H, W, C) float32, row 0 at the top (st.t = 1 - (r+.5)/H within the tile)."""
-        bpy = self.bpy
-        self._bake_uv(tile)
         self._iface.check_output(output)
         self._route(output)
+        rgba = self._bake_rgba(output, width, height, tile)
+        if output == COVERAGE:
+            return np.ascontiguousarray(rgba[..., :1])
+        covered = rgba[..., 3:4] > 0
+        chans = 1 if self._iface.channels(output) == 1 else 3
+        return np.ascontiguousarray(np.where(covered, rgba[..., :chans], 0.0))
+
+    def bake_outputs(self, outputs: list[str], width: int, height: int, tile: int = 1001) -> dict[str, np.ndarray]:
+        """Bake several outputs, the float ones three to a bake (as one vector's x, y, z: the values unchanged),
+        the others one a bake: ``{output: (H, W, C) float32}``, what :meth:`bake` gives for each."""
+        for output in outputs:
+            self._iface.check_output(output)
+        floats = [o for o in dict.fromkeys(outputs) if o != COVERAGE and self._iface.channels(o) == 1]
+        baked = {o: self.bake(o, width, height, tile) for o in dict.fromkeys(outputs) if o not in floats}
+        for k in range(0, len(floats), 3):
+            group = tuple(floats[k:k + 3])
+            self._route(group)
+            rgba = self._bake_rgba(", ".join(group), width, height, tile)
+            covered = rgba[..., 3:4] > 0
+            for c, name in enumerate(group):
+                baked[name] = np.ascontiguousarray(np.where(covered, rgba[..., c:c + 1], 0.0))
+        return {o: baked[o] for o in outputs}
+
+    def _bake_rgba(self, label: str, width: int, height: int, tile: int) -> np.ndarray:
+        """Bake what the Emission is fed over UV space: (H, W, 4) float32, row 0 at the top."""
+        bpy = self.bpy
+        self._bake_uv(tile)
         sc = self.scene
         sc.cycles.samples = 1
         sc.render.bake.margin = 0
@@ -308,15 +346,10 @@ class Session(ViewMixin):
                 bpy.ops.object.bake(type="EMIT", margin=0, use_clear=False)
             check_interrupt()
         except RuntimeError as exc:
-            raise RugaError(f"bake of '{output}' failed: {str(exc).strip()}") from None
+            raise RugaError(f"bake of '{label}' failed: {str(exc).strip()}") from None
         buf = np.empty(width * height * 4, np.float32)
         img.pixels.foreach_get(buf)
         bpy.data.images.remove(img)
-        rgba = buf.reshape(height, width, 4)[::-1]  # Blender stores the bottom row first
-        if output == COVERAGE:
-            return np.ascontiguousarray(rgba[..., :1])
-        covered = rgba[..., 3:4] > 0
-        chans = 1 if self._iface.channels(output) == 1 else 3
-        return np.ascontiguousarray(np.where(covered, rgba[..., :chans], 0.0))
+        return buf.reshape(height, width, 4)[::-1]  # Blender stores the bottom row first
 
     # ---------------------------------------------------------------------------------------- render

@@ -237,7 +237,7 @@ def test_installed_materials_pass_a_stock_usdchecker(tmp_path):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     for rel in ("shaders/ruga_wrinkles.oso", "shaders/presets.json", "usd/shaders/ruga_wrinkles.usda",
                 "usd/materials/ruga_skin.usda", "usd/materials/ruga_skin_prman.usda", "materialx/ruga/ruga_defs.mtlx",
-                "blender/ruga_blender.zip", "include/ruga/shaders/wrinkles.h", "ruga-env.sh"):
+                "blender/ruga_blender.zip", "include/ruga/body/wrinkles.h", "ruga-env.sh"):
         assert (prefix / rel).is_file(), rel
     got = _stock(prefix, True)
     for name, impl in got["impl"].items():

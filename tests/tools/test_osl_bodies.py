@@ -34,8 +34,6 @@ INCLUDE = os.path.join(REPO, "include")
 SHADERS = sorted(os.path.basename(p)[:-4] for p in glob.glob(os.path.join(REPO, "shaders", "*.osl")))
 #: include/ruga's folders, lowest first (docs/README.md, "Layout of the repository")
 FOLDERS = ("core", "filter", "deform", "host", "response", "noise", "shading", "body")
-#: headers that only forward an include path to the folder holding the code, for files outside include/
-FORWARDING = {"deform/response.h", "math/sym2.h", "noise/hash.h", "shaders/wrinkles.h"}
 TOKEN = re.compile(r'"(?:\\.|[^"\\])*"|##|\w+|\S')
 
 
@@ -241,8 +239,6 @@ def test_include_folders_are_layered():
     upward = []
     for path in sorted(glob.glob(os.path.join(INCLUDE, "ruga", "*", "*.h"))):
         rel = os.path.relpath(path, os.path.join(INCLUDE, "ruga")).replace(os.sep, "/")
-        if rel in FORWARDING:
-            continue
         folder = rel.split("/")[0]
         assert folder in FOLDERS, f"include/ruga/{folder}/ has no rank in FOLDERS"
         for inc in re.findall(r'^#include "ruga/(\w+)/', open(path, encoding="utf-8").read(), re.M):

@@ -119,7 +119,7 @@ def check_extreme_ratios(ctx):
 
 
 def check_unknown_enum_values_are_rejected(ctx):
-    """A misspelt enum value is an error naming the shader, the parameter and the options (ruga/util/enum.h),
+    """A misspelt enum value is an error naming the shader, the parameter and the options (ruga/core/enum.h),
     and the first option is used: the outputs equal the default's. For both shaders, one enum each; past the
     CLI's own check (--no-param-check), as a host that does not enforce the options would pass it."""
     for shader, param, options, output in (

@@ -2,7 +2,7 @@
 # Copyright Contributors to the Ruga Project.
 #
 # Upstream OSL (oslc, oslinfo, testshade) built from a release source tarball at configure time, cached outside
-# the clone, and used beside the OSL embedded in bpy (issue #18).
+# the clone, and used beside the OSL embedded in bpy.
 #
 #   RUGA_OSL_UPSTREAM=ON         build/find it (OFF: the default bpy-only workflow, nothing here runs)
 #   RUGA_OSL_SOURCE              the tarball: a path or a URL (default: the upstream release tag's archive)

@@ -177,7 +177,7 @@ def test_fitted_microstructure_beats_the_hand_tuned_preset_and_gabor(scoring):
     old = scoring["losses"](hand_tuned)
     new = scoring["losses"](load_presets()["skin"]["ruga_microstructure"])
     held = {n: scoring["losses"](p)[n] for n, p in _folds(_record()).items()}
-    print(_table({"hand-tuned skin (before #15)": old, "shipped skin": new, "fold fit (held out)": held,
+    print(_table({"hand-tuned skin (before the fit)": old, "shipped skin": new, "fold fit (held out)": held,
                   "gabor_iso": {n: scoring["baselines"][n]["gabor_iso"]["loss"] for n in SKINS}}, list(SKINS)))
     for n in SKINS:
         assert new[n] < old[n] and held[n] < old[n], n

@@ -175,7 +175,7 @@ bump_link = [l for l in nt.links if l.to_node == bsdf and l.to_socket.name == "N
 nt.links.remove(bump_link)
 no_pref_flat = render("no_pref_flat")
 nt.links.new(src, bsdf.inputs["Normal"])
-# Blender's own rest attribute: Add Rest Position on, no Pref: the preset binds rest_position and wrinkles as before
+# Blender's own rest attribute: Add Rest Position on, no Pref: the preset binds rest_position and wrinkles as with Pref
 ob.add_rest_position_attribute = True
 assert bpy.ops.ruga.preset_material(preset="skin", rest_fallback="NONE") == {"FINISHED"}
 nt = ob.active_material.node_tree

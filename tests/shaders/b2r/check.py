@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""Issue #6's proofs. The plane_rest/plane_uniaxial_compress planes are 0.1 m across st in [0, 1]."""
+"""The bump-to-roughness proofs. The plane_rest/plane_uniaxial_compress planes are 0.1 m across st in [0, 1]."""
 
 from __future__ import annotations
 

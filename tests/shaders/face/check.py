@@ -162,7 +162,7 @@ def _crest_alignment(ctx, name, box):
 
 
 def check_folds_run_across_the_local_compression(ctx):
-    """Issue #16, physical mode: the folds' gradients point along the local compression direction (crests
+    """Physical mode: the folds' gradients point along the local compression direction (crests
     across it) over the surprised forehead and the smiling eye corners, where that direction turns over the
     face; the Jacobians come from the mesh in NumPy, not from the shader."""
     for name, box in (("surprise_folds", FOREHEAD), ("smile_folds", CROWS_FEET)):
@@ -173,7 +173,7 @@ def check_folds_run_across_the_local_compression(ctx):
 
 
 # ---------------------------------------------------------------------------------------------------------
-# Issue #16: three painted skin regions (data/ict_face/ict_face_regions.usda, tools/ruga facemask)
+# Three painted skin regions (data/ict_face/ict_face_regions.usda, tools/ruga facemask)
 
 REGIONS = os.path.join(REPO, "data", "ict_face", "ict_face_regions.usda")
 #: the region shapes as the docs state them (docs/face.md), in eye widths W, written out here independently

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""Issue #16: folds that follow a curved compression field, as numbers.
+"""Folds that follow a curved compression field, as numbers.
 
 bend_rings (rugakit.author.scenes.bend_deform) shortens a 0.1 m plane by 30 % along the radii of rings about
 o = (0, -0.1): the compression direction is radial everywhere (no shear: the map keeps angles), so folds should

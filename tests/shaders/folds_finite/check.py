@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""Issue #16's proofs for the finite-strain wavelength (include/ruga/response/film.h, (5)-(6)), as numbers.
+"""The proofs for the finite-strain wavelength (include/ruga/response/film.h, (5)-(6)), as numbers.
 
 The plane (scenes/compress_sweep.usda) is 0.2 m in rest length over st in [0, 1]; frame k is shortened along x by
 COMPRESS_SWEEP[k - 1]. The reference is Jiang et al. 2007's released wavelength carried back to the rest pose

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""Issue #16's proofs for fold localisation (period doubling: include/ruga/noise/folds.h, gabor.h), as numbers.
+"""The proofs for fold localisation (period doubling: include/ruga/noise/folds.h, gabor.h), as numbers.
 
 The plane (scenes/compress_sweep.usda) is 0.2 m in rest length over st in [0, 1]; frame k is shortened along x by
 COMPRESS_SWEEP[k - 1] (6: 10 %, 7: 20 %, 8: 30 %, 9: 40 %). References: the square-root growth of the

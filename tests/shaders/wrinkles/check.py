@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
-"""Issue #4's proofs for the dynamic wrinkles, as numbers.
+"""The proofs for the dynamic wrinkles, as numbers.
 
 The plane is 0.1 m in rest length over st in [0, 1], so a bake of W pixels has rest-space pixel size 0.1/W and
 the default omega = 250 cycles/m gives 25 cycles across it.

@@ -493,7 +493,7 @@ def run(args: argparse.Namespace) -> int:
         "wrinkles_vs_osl_gabor <= 1.15": ratios["wrinkles_vs_osl_gabor"] <= 1.15,
         "wrinkles_vs_blender_gabor <= 0.5": ratios["wrinkles_vs_blender_gabor"] <= 0.5,
         "microstructure_vs_blender_gabor <= 0.75": ratios["microstructure_vs_blender_gabor"] <= 0.75,
-        "network_vs_blender_gabor <= 0.8": ratios["network_vs_blender_gabor"] <= 0.8,  # issues #15, #16
+        "network_vs_blender_gabor <= 0.8": ratios["network_vs_blender_gabor"] <= 0.8,  # the cost budget (docs/performance.md)
         "folds_vs_osl_gabor <= 1.15": ratios["folds_vs_osl_gabor"] <= 1.15,
         "network_folds_vs_blender_gabor <= 0.8": ratios["network_folds_vs_blender_gabor"] <= 0.8,
         "wrinklemaps4_vs_texture_blend4 <= 1.5": ratios["wrinklemaps4_vs_texture_blend4"] <= 1.5,

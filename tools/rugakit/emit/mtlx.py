@@ -60,7 +60,7 @@ from ..contract.network import layer_connections, network_order
 from ..io.atomic import atomic_output
 from ..site.bpyenv import ensure_bpy_site
 from ..site.errors import RugaError
-from ..site.paths import INCLUDE_DIR, REPO_ROOT, available_shaders, build_dir
+from ..site.paths import INCLUDE_DIR, REPO_ROOT, RUGA_COMMAND, available_shaders, build_dir
 
 LIBRARY = "ruga"
 #: OSL type -> MaterialX type
@@ -376,7 +376,7 @@ def _compile_generated(gen: Any, ctx: Any, node: Any, work: str, lib: str, genos
     oso = os.path.join(work, shader_name + ".oso")
     includes = ["-I", genosl_include] if genosl_include else []
     includes += ["-I", INCLUDE_DIR, "-I", os.path.join(lib, "genosl")]
-    proc = subprocess.run([os.path.join(REPO_ROOT, "tools", "ruga"), "oslc", *includes, "-o", oso, osl],
+    proc = subprocess.run([RUGA_COMMAND, "oslc", *includes, "-o", oso, osl],
                           capture_output=True, text=True, env=dict(os.environ, RUGA_BUILD_DIR=build_dir()))
     if proc.returncode != 0:
         raise RugaError(f"generated {osl} does not compile: {proc.stderr.strip()}")

@@ -62,11 +62,11 @@ from ..io.exr import read_exr, write_exr
 from ..render.bake import check_output_dir, frame_path
 from ..render.commands import CommandWorker
 from ..site.errors import RugaError
-from ..site.paths import REPO_ROOT, build_dir, oiio_tool
+from ..site.paths import REPO_ROOT, RUGA_COMMAND, build_dir, oiio_tool
 from ..site.progress import note, track
 
 #: the ``tools/ruga`` command every entry runs, as a user would
-RUGA = os.path.join(REPO_ROOT, "tools", "ruga")
+RUGA = RUGA_COMMAND
 #: the process every spec of a run bakes in (one Python and one Blender start-up for all its bakes)
 _WORKER = CommandWorker()
 

@@ -53,7 +53,7 @@ from ..render.scriptnode import script_node
 from ..site.bpyenv import ensure_bpy_site
 from ..site.errors import RugaError
 from ..site.fdio import silenced
-from ..site.paths import INCLUDE_DIR, SCENES_DIR, build_dir
+from ..site.paths import INCLUDE_DIR, RUGA_COMMAND, SCENES_DIR, build_dir
 from .demo import FACE
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -330,7 +330,7 @@ def _harness_cost(quick: bool) -> dict[str, float]:
     """Process start + import + first bake (JIT) as a user sees it, and warm bakes in one process."""
     t = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        subprocess.run([os.path.join(os.path.dirname(HERE), "ruga"), "bake", PLANE, "--shader", "ruga_wrinkles",
+        subprocess.run([RUGA_COMMAND, "bake", PLANE, "--shader", "ruga_wrinkles",
                         "--res", "64", "-o", f"height={os.path.join(tmp, 'h.exr')}"], capture_output=True, check=True)
     cold = time.perf_counter() - t
     s = Session()

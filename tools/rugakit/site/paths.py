@@ -14,6 +14,8 @@ import os
 from .errors import RugaError
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+#: the ``tools/ruga`` command (what a tool runs in a process of its own)
+RUGA_COMMAND = os.path.join(REPO_ROOT, "tools", "ruga")
 SHADER_SOURCE_DIR = os.path.join(REPO_ROOT, "shaders")
 INCLUDE_DIR = os.path.join(REPO_ROOT, "include")
 #: the real exemplars, the ICT face and the fit records the tools and the demo use (data/README.md)

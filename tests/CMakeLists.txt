@@ -7,17 +7,17 @@
 
 # Resources: each test declares PROCESSORS 1 and its renders use every core (RUGA_THREADS unset). A test is
 # mostly serial Python (bpy start-up, scene building, NumPy checks) between short render bursts, so with
-# `ctest -j2` one test's render takes both cores while the other runs Python. Measured on 2 idle cores, the
-# warm suite (46 tests, -LE testshade): 580 s so, 641 s with one-thread renders (RUGA_THREADS=1, which keeps
-# the cores from being shared but leaves one idle in every serial phase). COST (seconds measured in a full
-# run) orders the long tests first on a fresh build, as CI's is (ctest learns real costs after one run).
+# `ctest -j2` one test's render takes both cores while the other runs Python (one-thread renders,
+# RUGA_THREADS=1, leave a core idle in every serial phase: slower). A test's bakes run in one kept process
+# (rugakit.worker), which spares Python's and Blender's start-up per bake. COST (seconds measured in a full
+# fresh-clone run: the suite 1193 s) orders the long tests first on a fresh build, as CI's is (ctest learns
+# real costs after one run).
 set(RUGA_TEST_ENV "RUGA_BUILD_DIR=${CMAKE_BINARY_DIR}" "PYTHONPATH=${CMAKE_SOURCE_DIR}/tools"
                   "PYTHONDONTWRITEBYTECODE=1")
-set(RUGA_TEST_COSTS "tools/fuzz=450" "tools/fitted_presets=300" "shaders/wrinklemaps_face=140" "shaders/binding=135"
-                    "shaders/wrinkles=125" "shaders/folds=100" "tools/fit=95" "tools/bench=90" "tools/cluster=85"
-                    "tools/integration_mtlx=80" "tools/quickstart=75" "shaders/strain_vertex=75" "shaders/face=75"
-                    "shaders/degenerate=70" "shaders/wrinklemaps=55" "tools/regress=50" "tools/cli_guards=50"
-                    "shaders/deform_planes=45")
+set(RUGA_TEST_COSTS "tools/fuzz=430" "tools/fitted_presets=220" "tools/fit=160" "tools/bench=125" "tools/cluster=95"
+                    "shaders/wrinklemaps_face=90" "shaders/binding=70" "shaders/wrinkles=60"
+                    "tools/integration_blender=60" "tools/robustness=55" "tools/quickstart=55" "shaders/face=50"
+                    "shaders/deform_planes=45" "tools/integration_mtlx=40" "tools/regress=40" "shaders/folds=40")
 
 # The tools tests prove the front ends over the OSL embedded in bpy, so empty RUGA_OSLC/RUGA_OSLINFO keep
 # `ruga oslc`/`ruga info` on it even where upstream OSL is built; tools/upstream_osl tests the upstream paths.

@@ -7,7 +7,7 @@ from __future__ import annotations
 import os
 import subprocess
 
-from rugakit.render.commands import CommandWorker
+from rugakit.render.commands import run_ruga
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 RUGA = os.path.join(REPO, "tools", "ruga")
@@ -16,16 +16,10 @@ INCLUDE = os.path.join(REPO, "include")
 SCENES = os.path.join(REPO, "scenes")
 
 
-#: bakes run in one kept process (rugakit.worker), as the shader tests' do; RUGA_WORKER=0: one process each
-_WORKER = CommandWorker()
-
-
 def ruga(*args: str, cwd: str | None = None) -> subprocess.CompletedProcess:
     """Run ``tools/ruga ARGS``; return the completed process (text output). A bake runs in the kept process,
     with this process's environment and ``cwd``: the same answer as its own process, without the start-up."""
-    if args[:1] == ("bake",) and "--scheduler" not in args and os.environ.get("RUGA_WORKER") != "0":
-        return _WORKER.run(list(args), cwd)
-    return subprocess.run([RUGA, *args], capture_output=True, text=True, cwd=cwd)
+    return run_ruga(list(args), cwd)
 
 
 def compile_probe(tmp_path, name: str = "probe") -> str:

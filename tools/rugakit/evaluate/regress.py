@@ -60,15 +60,13 @@ import numpy as np
 from ..io.atomic import atomic_output
 from ..io.exr import read_exr, write_exr
 from ..render.bake import check_output_dir, frame_path
-from ..render.commands import CommandWorker
+from ..render.commands import run_ruga
 from ..site.errors import RugaError
 from ..site.paths import REPO_ROOT, RUGA_COMMAND, build_dir, oiio_tool
 from ..site.progress import note, track
 
 #: the ``tools/ruga`` command every entry runs, as a user would
 RUGA = RUGA_COMMAND
-#: the process every spec of a run bakes in (one Python and one Blender start-up for all its bakes)
-_WORKER = CommandWorker()
 
 
 @dataclass
@@ -107,11 +105,10 @@ class Context:
         return local if os.path.exists(local) else scene
 
     def _run(self, name: str, cmd: list[str], expect_fail: bool = False) -> subprocess.CompletedProcess:
-        """Run a ``tools/ruga`` command line: a bake in the kept worker process (unless RUGA_WORKER=0), anything
-        else on its own."""
-        kept = os.environ.get("RUGA_WORKER") != "0" and "--scheduler" not in cmd
-        if kept and cmd[0] == RUGA and cmd[1:2] == ["bake"]:
-            proc = _WORKER.run(cmd[1:])
+        """Run a command line: ``tools/ruga``'s through commands.run_ruga (a bake in the kept process), any other
+        on its own."""
+        if cmd[0] == RUGA:
+            proc = run_ruga(cmd[1:])
         else:
             proc = subprocess.run(cmd, capture_output=True, text=True)
         self.logs[name] = " ".join(cmd) + "\n" + proc.stdout + proc.stderr

@@ -11,7 +11,7 @@ import subprocess
 import sys
 import tempfile
 
-from ..site.paths import REPO_ROOT, build_dir
+from ..site.paths import REPO_ROOT, RUGA_COMMAND, build_dir
 
 
 class CommandWorker:
@@ -58,3 +58,15 @@ class CommandWorker:
             self._proc.stdin.close()
             self._proc.wait()
         self._proc = None
+
+
+#: the kept process the bakes of this process run in
+_WORKER = CommandWorker()
+
+
+def run_ruga(argv: list[str], cwd: str | None = None) -> subprocess.CompletedProcess:
+    """``tools/ruga ARGV``, its output captured: a bake in the kept process (unless RUGA_WORKER=0, or with
+    ``--scheduler``, whose cluster holds the renderers), any other command in a process of its own."""
+    if argv[:1] == ["bake"] and "--scheduler" not in argv and os.environ.get("RUGA_WORKER") != "0":
+        return _WORKER.run(argv, cwd)
+    return subprocess.run([RUGA_COMMAND, *argv], capture_output=True, text=True, cwd=cwd)

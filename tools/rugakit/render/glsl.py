@@ -1,0 +1,167 @@
+# SPDX-License-Identifier: BSD-3-Clause
+# Copyright Contributors to the Ruga Project.
+"""MaterialX's GLSL renderer, driven off-screen: generate a node's GLSL (GlslShaderGenerator), compile and link
+it (GlslRenderer, a GLX context on the display :func:`rugakit.site.display.ruga_display` provides: Mesa's
+llvmpipe under Xvfb on a machine without a GPU) and read a float framebuffer back into NumPy.
+
+It needs the PyPI ``MaterialX`` wheel (requirements/render.txt), whose PyMaterialXRenderGlsl bpy's embedded
+MaterialX lacks: run it in a process that does not put bpy's site first (``python -m rugakit.render.glsl``).
+
+``python -m rugakit.render.glsl --probe [--size N]`` renders two standard-library nodes (``ramplr``,
+``ramptb``) in texture space and prints, as JSON, what each step cost and the largest error against the exact
+ramp: the check that headless GLSL works on this machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import json
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+from ..site.display import ruga_display
+from ..site.errors import RugaError
+
+
+def ruga_materialx_glsl() -> dict[str, Any]:
+    """The MaterialX modules the GLSL path uses (``mx``, ``gen_shader``, ``gen_glsl``, ``render``,
+    ``render_glsl``), with a clear error where this MaterialX has no GLSL renderer."""
+    try:
+        import MaterialX as mx
+        from MaterialX import PyMaterialXGenGlsl as gen_glsl
+        from MaterialX import PyMaterialXGenShader as gen_shader
+        from MaterialX import PyMaterialXRender as render
+        from MaterialX import PyMaterialXRenderGlsl as render_glsl
+    except ImportError as exc:
+        raise RugaError(f"the GLSL backend needs the PyPI 'MaterialX' wheel with PyMaterialXRenderGlsl ({exc}): "
+                        "re-run 'cmake -S . -B build' to install requirements/render.txt, and run it in a "
+                        "process that does not put bpy's site first") from None
+    return {"mx": mx, "gen_shader": gen_shader, "gen_glsl": gen_glsl, "render": render, "render_glsl": render_glsl}
+
+
+def image_array(image: Any) -> np.ndarray:
+    """A float MaterialX Image as a (height, width, channels) array, row 0 first as the Image stores it (the
+    framebuffer's bottom row: v = 0 in texture space)."""
+    get_pointer = ctypes.pythonapi.PyCapsule_GetPointer
+    get_pointer.restype = ctypes.c_void_p
+    get_pointer.argtypes = [ctypes.py_object, ctypes.c_char_p]
+    address = get_pointer(image.getResourceBuffer(), None)
+    h, w, c = image.getHeight(), image.getWidth(), image.getChannelCount()
+    buf = (ctypes.c_float * (h * w * c)).from_address(address)
+    return np.ctypeslib.as_array(buf).reshape(h, w, c).copy()
+
+
+class GlslTarget:
+    """One off-screen GLSL renderer of a fixed size, with the standard libraries loaded; use inside
+    ``ruga_display()``."""
+
+    def __init__(self, width: int, height: int, libraries: list[str] | None = None) -> None:
+        m = ruga_materialx_glsl()
+        self.m = m
+        mx = m["mx"]
+        self.search = mx.getDefaultDataSearchPath()
+        self.libs = mx.createDocument()
+        mx.loadLibraries(mx.getDefaultDataLibraryFolders(), self.search, self.libs)
+        for path in libraries or []:
+            mx.loadLibrary(mx.FilePath(path), self.libs)
+        self.renderer = m["render_glsl"].GlslRenderer.create(width, height, m["render"].BaseType.FLOAT)
+        try:
+            self.renderer.initialize()
+        except Exception as exc:  # MaterialX's ExceptionRenderError
+            raise RugaError(f"no OpenGL context for the GLSL renderer: {exc}") from None
+        self.renderer.setImageHandler(m["render_glsl"].GLTextureHandler.create(m["render"].StbImageLoader.create()))
+        self.generator = m["gen_glsl"].GlslShaderGenerator.create()
+        self.context = m["gen_shader"].GenContext(self.generator)
+        self.context.registerSourceCodeSearchPath(self.search)
+
+    def add_source_path(self, folder: str) -> None:
+        """Let generated shaders include source files (implementations, headers) from ``folder``."""
+        self.context.registerSourceCodeSearchPath(self.m["mx"].FilePath(folder))
+
+    def compile(self, element: Any, name: str) -> Any:
+        """Generate the GLSL shader of ``element`` (a node or output) and compile and link it; return the
+        MaterialX Shader. A compile error raises RugaError with the driver's log."""
+        try:
+            shader = self.generator.generate(name, element, self.context)
+        except Exception as exc:
+            raise RugaError(f"MaterialX genglsl failed for {name}: {exc}") from None
+        try:
+            self.renderer.createProgram(shader)
+            self.renderer.validateInputs()
+        except Exception as exc:  # ExceptionRenderError carries the GL compile/link log
+            raise RugaError(f"the GLSL MaterialX generates for {name} does not compile: {exc}") from None
+        return shader
+
+    def render_texture_space(self) -> np.ndarray:
+        """Draw the compiled program over texture space [0, 1]^2 (one quad) and read the framebuffer back."""
+        mx = self.m["mx"]
+        self.renderer.renderTextureSpace(mx.Vector2(0, 0), mx.Vector2(1, 1))
+        return image_array(self.renderer.captureImage(None))
+
+
+def _ramp_error(target: GlslTarget, category: str, size: int) -> tuple[float, float]:
+    """Render one standard ramp node 0 -> 1 in texture space (ramplr along u; ramptb along v, image row 0 being
+    v = 0); return (seconds, max error against the exact ramp at the pixel centres)."""
+    doc = target.m["mx"].createDocument()
+    doc.importLibrary(target.libs)
+    node = doc.addNode(category, "ramp", "float")
+    node.setInputValue("valuel" if category == "ramplr" else "valuet", 0.0)
+    node.setInputValue("valuer" if category == "ramplr" else "valueb", 1.0)
+    t0 = time.perf_counter()
+    target.compile(node, f"probe_{category}")
+    img = target.render_texture_space()[:, :, 0]
+    seconds = time.perf_counter() - t0
+    centres = (np.arange(size) + 0.5) / size
+    exact = np.tile(centres, (size, 1)) if category == "ramplr" else np.tile(centres[:, None], (1, size))
+    return seconds, float(np.abs(img - exact).max())
+
+
+def probe(size: int = 256) -> dict[str, Any]:
+    """Open a display and a GLSL renderer and render two ramps; what each step cost and how exact it was."""
+    report: dict[str, Any] = {"size": size}
+    t0 = time.perf_counter()
+    ruga_materialx_glsl()
+    report["import_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    with ruga_display() as display:
+        report["display"] = display
+        report["display_s"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        target = GlslTarget(size, size)
+        report["renderer_s"] = time.perf_counter() - t0
+        with open("/proc/self/maps", encoding="utf-8") as fh:
+            drivers = sorted({line.split()[-1] for line in fh if "_dri.so" in line})
+        report["dri_drivers"] = drivers
+        for category in ("ramplr", "ramptb"):
+            seconds, error = _ramp_error(target, category, size)
+            report[f"{category}_s"] = seconds
+            report[f"{category}_max_error"] = error
+    return report
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m rugakit.render.glsl --probe``: print the probe's report as JSON."""
+    p = argparse.ArgumentParser(prog="python -m rugakit.render.glsl", description=__doc__.split("\n\n")[0])
+    p.add_argument("--probe", action="store_true", help="render two standard ramps headless and report the cost")
+    p.add_argument("--size", type=int, default=256, help="probe image size in pixels (default 256)")
+    args = p.parse_args(argv)
+    if not args.probe:
+        p.print_help()
+        return 2
+    if args.size < 1 or args.size > 8192:
+        print("python -m rugakit.render.glsl: error: --size must be in [1, 8192]", file=sys.stderr)
+        return 2
+    try:
+        print(json.dumps(probe(args.size), indent=1))
+    except RugaError as exc:
+        print(f"rugakit.render.glsl: error: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

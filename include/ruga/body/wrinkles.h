@@ -133,8 +133,8 @@ void ruga_wrinkles_shade(ruga_wrinkles_inputs in, output ruga_wrinkles_outputs o
     int response = ruga_enum("ruga_wrinkles", "response_model", in.response.response_model, "physical", "artist", "",
                              "", "");
     int uv_space = ruga_noise_space("ruga_wrinkles", in.space.noise_space);
-    int phasor = ruga_enum("ruga_wrinkles", "fold_noise", in.folds.fold_noise, "phasor", "gabor", "", "", "") ==
-                 RUGA_FOLD_NOISE_PHASOR;
+    int phasor = int(ruga_enum("ruga_wrinkles", "fold_noise", in.folds.fold_noise, "phasor", "gabor", "", "", "") ==
+                     RUGA_FOLD_NOISE_PHASOR);
     float uv_scale = in.space.uv_scale;
 
     // Binding: the rest pose and the UV map as the host delivers them, P and rest in object space (binding.h)
@@ -159,8 +159,8 @@ void ruga_wrinkles_shade(ruga_wrinkles_inputs in, output ruga_wrinkles_outputs o
     // film-on-foundation mechanics: film.h), fold fields (phasor.h, or folds.h's Gabor sum) faded by the
     // footprint filter; a region mask or two blend up to three physical materials (regions.h).
     point q = ruga_noise_domain(bind, uv_space, uv_scale);
-    vector dir = uv_space ? d.compression_st : d.compression_dir;
-    if (uv_space) {
+    vector dir = uv_space != 0 ? d.compression_st : d.compression_dir;
+    if (uv_space != 0) {
         float l = ruga_hypot(dir[0], dir[1]);
         dir = l > 0.0 ? dir / l : vector(1, 0, 0);
     }
@@ -171,7 +171,7 @@ void ruga_wrinkles_shade(ruga_wrinkles_inputs in, output ruga_wrinkles_outputs o
     // (docs/folds.md). Curvature is 1/length: analysis space is object space times bind.scale.
     float kappa = 0.0;
     vector crest_dir = vector(0);
-    if (vertex && !uv_space) {
+    if (vertex != 0 && uv_space == 0) {
         vector t = cross(d.n_rest, dir);
         float tl = length(t);
         kappa = dot(in.analysis.strain_curvature, dir) / bind.scale;
@@ -185,10 +185,11 @@ void ruga_wrinkles_shade(ruga_wrinkles_inputs in, output ruga_wrinkles_outputs o
     ruga_wrinkles_fold_inputs fo = in.folds;
     ruga_wrinkles_noise_inputs nz = in.noise;
     float w0, w1, w2;
-    ruga_region_weights(response == RUGA_RESPONSE_PHYSICAL, rg.region, rg.region2, w0, w1, w2);
+    ruga_region_weights(int(response == RUGA_RESPONSE_PHYSICAL), rg.region, rg.region2, w0, w1, w2);
     float h = 0.0;
     vector grad_q = vector(0);  // gradient of the wrinkle height in the noise domain
-    float fk[3], ak[3], var_k[3], hk2[3] = { 0, 0, 0 };
+    float fk[3], ak[3], var_k[3], hk2[3];
+    hk2[0] = 0.0; hk2[1] = 0.0; hk2[2] = 0.0;
     out.wrinkle_amount = 0.0;
     for (int k = 0; k < 3; k++) {
         float wk = k == 0 ? w0 : (k == 1 ? w1 : w2);
@@ -203,11 +204,11 @@ void ruga_wrinkles_shade(ruga_wrinkles_inputs in, output ruga_wrinkles_outputs o
                                  rf);
             float crease_r;
             ruga_physical_response(hf, rf, d.compression, d.stretch, rs.full_compression, rs.stretch_smoothing,
-                                   rs.finite_strain, phasor ? RUGA_FOLD_FIELD_PROFILE : RUGA_FOLD_FIELD_GAUSSIAN,
+                                   rs.finite_strain, phasor != 0 ? RUGA_FOLD_FIELD_PROFILE : RUGA_FOLD_FIELD_GAUSSIAN,
                                    fo.crease, fo.crease_onset, f, f_grid, amp, resp, eps_cr, crease_r);
             // the phasor profile's crease ratio from the mechanics (film.h); the Gabor profile's sharpness
             // grows from the critical strain to Full Compression
-            s = phasor ? crease_r : ruga_fold_sharpness(d.compression, eps_cr / (1.0 - eps_cr), rs.full_compression,
+            s = phasor != 0 ? crease_r : ruga_fold_sharpness(d.compression, eps_cr / (1.0 - eps_cr), rs.full_compression,
                                                         fo.crease);
             beta = ruga_fold_localisation(max(d.compression, 0.0) / (1.0 + max(d.compression, 0.0)),
                                           fo.localisation_onset, fo.fold_localisation);
@@ -227,14 +228,14 @@ void ruga_wrinkles_shade(ruga_wrinkles_inputs in, output ruga_wrinkles_outputs o
         float bw = ruga_region_value(k, nz.bandwidth, rg.region_bandwidth, rg.region2_bandwidth);
         float crest = ruga_region_value(k, fo.crest_length, rg.region_crest_length, rg.region2_crest_length);
         float hk;
-        if (phasor) {
+        if (phasor != 0) {
             hk = ruga_fold_field_phasor(amp, f, f_grid, s, beta, bw, float(nz.impulses), nz.seed, crest,
-                                        uv_space ? 2 : 3, q, dir, kappa, crest_dir, Dx(q), Dy(q), nz.filter_width,
+                                        uv_space != 0 ? 2 : 3, q, dir, kappa, crest_dir, Dx(q), Dy(q), nz.filter_width,
                                         nz.micro_movement, nz.frame_time * nz.micro_speed, gq, gain, removed,
                                         f_removed, g);
         } else {
             hk = ruga_fold_field_gabor(amp, f, f_grid, s, beta, bw, float(nz.impulses), nz.seed, crest,
-                                       uv_space ? 2 : 3, q, dir, kappa, crest_dir, Dx(q), Dy(q), nz.filter_width,
+                                       uv_space != 0 ? 2 : 3, q, dir, kappa, crest_dir, Dx(q), Dy(q), nz.filter_width,
                                        nz.micro_movement, nz.frame_time * nz.micro_speed, gq, gain, g);
             removed = max(1.0 - gain * gain, 0.0);
         }
@@ -251,8 +252,8 @@ void ruga_wrinkles_shade(ruga_wrinkles_inputs in, output ruga_wrinkles_outputs o
     // The bump from the analytic gradient: parameter-space derivatives of the wrinkle height through the rest
     // Jacobian (or st directly), plus the layer below's (its base_gradient when connected, else Dx/Dy of
     // base_height) and the masks' own slope, onto the deformed surface (layer.h).
-    float hs = uv_space ? grad_q[0] * uv_scale : dot(grad_q, d.dPref_ds);
-    float ht = uv_space ? grad_q[1] * uv_scale : dot(grad_q, d.dPref_dt);
+    float hs = uv_space != 0 ? grad_q[0] * uv_scale : dot(grad_q, d.dPref_ds);
+    float ht = uv_space != 0 ? grad_q[1] * uv_scale : dot(grad_q, d.dPref_dt);
     float bs, bt;
     ruga_layer_below_gradient(in.layer, uvp, bs, bt);
     if (w0 < 1.0) {  // the masks' own slope: d/d(s,t) of w0 h0 + w1 h1 + w2 h2 adds (h1 - h0) dw1 + (h2 - h0) dw2
@@ -273,12 +274,12 @@ void ruga_wrinkles_shade(ruga_wrinkles_inputs in, output ruga_wrinkles_outputs o
         ruga_layer_pullback(fr, uv_space, uv_scale, d.dPref_ds, d.dPref_dt, pT, pB);
         for (int k = 0; k < 3; k++)
             if (var_k[k] > 0.0)
-                C = C + ruga_pattern_slope_cov(var_k[k], fk[k], ak[k], dir, pT, pB);
+                C = ruga_sym2_add(C, ruga_pattern_slope_cov(var_k[k], fk[k], ak[k], dir, pT, pB));
     }
     // the layer below's unresolved slopes (authored maps: ruga_wrinklemaps), in the same tangent frame
     vector bc = in.base_slope_covariance;
     if (isfinite(bc[0] + bc[1] + bc[2]))
-        C = C + ruga_sym2_make(bc[0], bc[1], bc[2]);
+        C = ruga_sym2_add(C, ruga_sym2_make(bc[0], bc[1], bc[2]));
     out.slope_covariance = vector(C.a, C.b, C.c);
     ruga_layer_roughness(in.layer.base_roughness, C, fr, out.layer);
 }

@@ -41,15 +41,23 @@ ruga_mat2 ruga_mat2_make(float m00, float m01, float m10, float m11)
     return m;
 }
 
-ruga_sym2 __operator__add__(ruga_sym2 x, ruga_sym2 y) { return ruga_sym2_make(x.a + y.a, x.b + y.b, x.c + y.c); }
-ruga_sym2 __operator__sub__(ruga_sym2 x, ruga_sym2 y) { return ruga_sym2_make(x.a - y.a, x.b - y.b, x.c - y.c); }
-ruga_sym2 __operator__mul__(ruga_sym2 x, float k) { return ruga_sym2_make(x.a * k, x.b * k, x.c * k); }
+// The arithmetic, by name (GLSL has no operator overloading), and as OSL operators over the same functions.
+ruga_sym2 ruga_sym2_add(ruga_sym2 x, ruga_sym2 y) { return ruga_sym2_make(x.a + y.a, x.b + y.b, x.c + y.c); }
+ruga_sym2 ruga_sym2_sub(ruga_sym2 x, ruga_sym2 y) { return ruga_sym2_make(x.a - y.a, x.b - y.b, x.c - y.c); }
+ruga_sym2 ruga_sym2_scale(ruga_sym2 x, float k) { return ruga_sym2_make(x.a * k, x.b * k, x.c * k); }
 
-ruga_mat2 __operator__mul__(ruga_mat2 x, ruga_mat2 y)
+ruga_mat2 ruga_mat2_mul(ruga_mat2 x, ruga_mat2 y)
 {
     return ruga_mat2_make(x.m00 * y.m00 + x.m01 * y.m10, x.m00 * y.m01 + x.m01 * y.m11,
                           x.m10 * y.m00 + x.m11 * y.m10, x.m10 * y.m01 + x.m11 * y.m11);
 }
+
+#ifndef RUGA_GLSL
+ruga_sym2 __operator__add__(ruga_sym2 x, ruga_sym2 y) { return ruga_sym2_add(x, y); }
+ruga_sym2 __operator__sub__(ruga_sym2 x, ruga_sym2 y) { return ruga_sym2_sub(x, y); }
+ruga_sym2 __operator__mul__(ruga_sym2 x, float k) { return ruga_sym2_scale(x, k); }
+ruga_mat2 __operator__mul__(ruga_mat2 x, ruga_mat2 y) { return ruga_mat2_mul(x, y); }
+#endif
 
 ruga_mat2 ruga_mat2_from_sym(ruga_sym2 s) { return ruga_mat2_make(s.a, s.b, s.b, s.c); }
 
@@ -103,8 +111,8 @@ float ruga_hypot(float x, float y)
 vector ruga_canonical_sign(vector v)
 {
     float n = ruga_hypot(v[0], v[1]);
-    int flip = (fabs(v[0]) > 1e-6 * n) ? (v[0] < 0) : (v[1] < 0);
-    return flip ? -v : v;
+    int flip = (fabs(v[0]) > 1e-6 * n) ? int(v[0] < 0) : int(v[1] < 0);
+    return flip != 0 ? -v : v;
 }
 
 // Eigen decomposition of a symmetric 2x2 matrix: l1 >= l2, unit eigenvectors e1 (for l1) and e2 (for l2),
@@ -117,11 +125,11 @@ vector ruga_canonical_sign(vector v)
 void ruga_eigen(ruga_sym2 m, output float l1, output float l2, output vector e1, output vector e2)
 {
     if (m.b == 0.0) {  // axis-aligned: exact, and the repeated case a = c gives the s axis first
-        int swap = m.c > m.a;
-        l1 = swap ? m.c : m.a;
-        l2 = swap ? m.a : m.c;
-        e1 = swap ? vector(0, 1, 0) : vector(1, 0, 0);
-        e2 = swap ? vector(1, 0, 0) : vector(0, 1, 0);
+        int swap = int(m.c > m.a);
+        l1 = swap != 0 ? m.c : m.a;
+        l2 = swap != 0 ? m.a : m.c;
+        e1 = swap != 0 ? vector(0, 1, 0) : vector(1, 0, 0);
+        e2 = swap != 0 ? vector(1, 0, 0) : vector(0, 1, 0);
         return;
     }
     float mean = 0.5 * (m.a + m.c);

@@ -29,7 +29,7 @@ int ruga_jacobian(vector dXdx, vector dXdy, vector dstdx, vector dstdy, output v
     // inverse of [[sx sy] [tx ty]] is [[ty -sy] [-tx sx]] / det
     dXds = (dXdx * ty - dXdy * tx) / det;
     dXdt = (dXdy * sx - dXdx * sy) / det;
-    return isfinite(dXds[0] + dXds[1] + dXds[2] + dXdt[0] + dXdt[1] + dXdt[2]);
+    return int(isfinite(dXds[0] + dXds[1] + dXds[2] + dXdt[0] + dXdt[1] + dXdt[2]));
 }
 
 // The same from a point and the st it is parameterised by, using Dx/Dy.
@@ -51,7 +51,7 @@ ruga_sym2 ruga_first_fundamental_form(vector dXds, vector dXdt)
 int ruga_metric_valid(ruga_sym2 m, float det, float ratio)
 {
     float tr = m.a + m.c;
-    return isfinite(det) && isfinite(tr) && m.a > 0.0 && m.c > 0.0 && det > ratio * tr * tr;
+    return int(isfinite(det) && isfinite(tr) && m.a > 0.0 && m.c > 0.0 && det > ratio * tr * tr);
 }
 
 int ruga_metric_valid(ruga_sym2 m)

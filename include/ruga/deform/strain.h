@@ -58,7 +58,7 @@ struct ruga_deformation {
 void ruga_principal(ruga_sym2 X, int measure, output float l1, output float l2, output vector v1, output vector v2)
 {
     if (measure == RUGA_MEASURE_EULER_ALMANSI) {
-        ruga_sym2 e = (ruga_sym2_make(1, 0, 1) - ruga_inverse(X)) * 0.5;
+        ruga_sym2 e = ruga_sym2_scale(ruga_sym2_sub(ruga_sym2_make(1, 0, 1), ruga_inverse(X)), 0.5);
         float mu1, mu2;
         ruga_eigen(e, mu1, mu2, v1, v2);
         // mu < 1/2 for SPD X; guard the division against rounding at the extremes
@@ -111,13 +111,13 @@ ruga_deformation ruga_strain_from_forms(ruga_sym2 G, float detG, ruga_sym2 g, fl
     ruga_deformation r = ruga_deformation_none(dPref_ds, dPref_dt, dP_ds, dP_dt);
     // The rest pose must be a proper surface (principal lengths within 1e6 of each other); the deformed one
     // may be squashed or stretched up to the 1e6 clamp of the principal stretches in either direction.
-    if (!ruga_metric_valid(G, detG, RUGA_REST_RATIO) || !ruga_metric_valid(g, detg, RUGA_DEFORMED_RATIO))
+    if (ruga_metric_valid(G, detG, RUGA_REST_RATIO) == 0 || ruga_metric_valid(g, detg, RUGA_DEFORMED_RATIO) == 0)
         return r;
 
     float l1, l2, root;
     vector v1, v2;
     if (model == RUGA_MODEL_PAPER) {
-        ruga_mat2 F = ruga_mat2_from_sym(g) * ruga_mat2_from_sym(ruga_inverse(G));  // Eq. 2
+        ruga_mat2 F = ruga_mat2_mul(ruga_mat2_from_sym(g), ruga_mat2_from_sym(ruga_inverse(G)));  // Eq. 2
         ruga_sym2 B = ruga_mul_transpose(F);                                         // Eq. 2
         ruga_principal(B, measure, l1, l2, v1, v2);
         root = 0.25;  // eigenvalues of B are sigma^4 (Eq. 3)
@@ -220,7 +220,7 @@ float ruga_directional_stretch(ruga_deformation d, float theta)
 {
     vector r = cos(theta) * d.dPref_ds + sin(theta) * d.dPref_dt;
     float l = length(r);
-    if (!d.valid || !(l > 0.0))
+    if (d.valid == 0 || !(l > 0.0))
         return 1.0;
     r /= l;
     float c = dot(r, d.stretch_dir), s = dot(r, d.compression_dir);

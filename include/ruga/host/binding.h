@@ -65,9 +65,10 @@
 int ruga_varies(point p)
 {
     vector dx = Dx(p), dy = Dy(p);
-    return dot(dx, dx) > 0.0 || dot(dy, dy) > 0.0;
+    return int(dot(dx, dx) > 0.0 || dot(dy, dy) > 0.0);
 }
 
+#ifndef RUGA_GLSL  // the GLSL host binds by node inputs only (ruga/glsl/binding.h)
 // One attribute name, plain then in the ("primvar", name) form; with derivatives where the host has them.
 int ruga_lookup_point(string name, output point value)
 {
@@ -94,6 +95,8 @@ int ruga_bind_rest(point Pref, output point rest)
     return RUGA_REST_NONE;
 }
 
+#endif
+
 // 1 when the per-vertex strain parameters carry a tensor: strain_diag is not its default (a real one sums to at
 // least -3/2, the default to -3), both are finite and within the parameters' documented range (|E| <= 1e6, a
 // stretch of 1400x; beyond it the area ratio would leave its own range).
@@ -103,9 +106,10 @@ int ruga_strain_bound(vector e_diag, vector e_off)
 {
     float m = max(max(max(fabs(e_diag[0]), fabs(e_diag[1])), max(fabs(e_diag[2]), fabs(e_off[0]))),
                   max(fabs(e_off[1]), fabs(e_off[2])));
-    return e_diag[0] + e_diag[1] + e_diag[2] > 2.25 * RUGA_STRAIN_UNBOUND && m <= RUGA_STRAIN_MAX;
+    return int(e_diag[0] + e_diag[1] + e_diag[2] > 2.25 * RUGA_STRAIN_UNBOUND && m <= RUGA_STRAIN_MAX);
 }
 
+#ifndef RUGA_GLSL
 // One UV attribute name as a point or as float[2].
 int ruga_lookup_uv(string name, output point value)
 {
@@ -153,6 +157,10 @@ int ruga_object_space(output matrix to_object, output float scale)
     return 1;
 }
 
+#else
+#include "ruga/glsl/binding.h"
+#endif
+
 // A point through an affine matrix (OSL's row-vector convention, p M): transform(matrix, point) without the
 // projective divide, which an object transform does not have.
 point ruga_affine_point(matrix m, point p)
@@ -177,7 +185,7 @@ ruga_binding ruga_bind(point Pdef, point Pref, string pref_space, point st, int 
     ruga_binding b;
     matrix to_object;
     b.p_def = Pdef;
-    if (ruga_object_space(to_object, b.scale))
+    if (ruga_object_space(to_object, b.scale) != 0)
         b.p_def = b.scale * ruga_affine_point(to_object, Pdef);
     point rest;
     b.rest_source = ruga_bind_rest(Pref, rest);

@@ -120,8 +120,8 @@ float ruga_fold_field_phasor(float amp, float f, float f_grid, float r, float be
     if (!(amp * gain > 0.0))  // early out: nothing compressed, or nothing the footprint can resolve
         return 0.0;
     point qm = ruga_fold_drift(q, f_grid, micro_movement, micro_time);
-    int half = beta > 0.0;
-    ruga_gabor_acc a = ruga_gabor_sums(g, qm, dir, half ? RUGA_GABOR_PHASOR_HALF : RUGA_GABOR_PHASOR, dims);
+    int half = int(beta > 0.0);
+    ruga_gabor_acc a = ruga_gabor_sums(g, qm, dir, half != 0 ? RUGA_GABOR_PHASOR_HALF : RUGA_GABOR_PHASOR, dims);
     float b, c1, s1;
     vector bgphi, gb;
     ruga_phasor_phase(a.re, a.gre, a.im, a.gim, b, c1, s1, bgphi, gb);
@@ -131,7 +131,7 @@ float ruga_fold_field_phasor(float amp, float f, float f_grid, float r, float be
     dp *= inv_rms;
     float y = b * p;
     vector gy = p * gb + dp * bgphi;
-    if (half) {
+    if (half != 0) {
         // the subharmonic 2 b bh q(phi, psi), filtered at f / 2 (gain^(1/4)); removed's share of it is left out
         float bh, cp, sp;
         vector bhgpsi, gbh;

@@ -177,8 +177,8 @@ void ruga_physical_response(float h, float r, float eps_c, float eps_s, float fu
 {
     float lambda = ruga_fold_wavelength(h, r);
     f0 = clamp(1.0 / lambda, 1e-3, 1e5);  // omega's range: the noise's cell arithmetic stays in range
-    float ff = finite_strain ? ruga_fold_finite_strain_factor(eps_c) : 1.0;
-    float ff_full = finite_strain ? ruga_fold_finite_strain_factor(full) : 1.0;
+    float ff = finite_strain != 0 ? ruga_fold_finite_strain_factor(eps_c) : 1.0;
+    float ff_full = finite_strain != 0 ? ruga_fold_finite_strain_factor(full) : 1.0;
     f = min(f0 * ff, 1e5);
     eps_cr = ruga_fold_critical_strain(r);
     float eps = max(eps_c, 0.0) / (1.0 + max(eps_c, 0.0));

@@ -16,8 +16,8 @@
 void ruga_region_weights(int physical, float region, float region2, output float w0, output float w1,
                          output float w2)
 {
-    w1 = (physical && isfinite(region)) ? clamp(region, 0.0, 1.0) : 0.0;
-    w2 = (physical && isfinite(region2)) ? clamp(region2, 0.0, 1.0) : 0.0;
+    w1 = (physical != 0 && isfinite(region)) ? clamp(region, 0.0, 1.0) : 0.0;
+    w2 = (physical != 0 && isfinite(region2)) ? clamp(region2, 0.0, 1.0) : 0.0;
     float s = w1 + w2;
     if (s > 1.0) {
         w1 /= s;

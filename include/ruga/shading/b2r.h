@@ -49,8 +49,8 @@ void ruga_b2r(float r0, ruga_sym2 C, vector T, vector B, output float roughness,
     float base = clamp(r0, 0.0, 1.0);
     float a0 = base * base;
     direction = T;
-    int finite = isfinite(C.a) && isfinite(C.b) && isfinite(C.c);
-    if (!finite || (C.a == 0.0 && C.b == 0.0 && C.c == 0.0)) {
+    int finite = int(isfinite(C.a) && isfinite(C.b) && isfinite(C.c));
+    if (finite == 0 || (C.a == 0.0 && C.b == 0.0 && C.c == 0.0)) {
         roughness = base;
         anisotropy = 0.0;
         alpha_u = a0;
@@ -71,6 +71,7 @@ void ruga_b2r(float r0, ruga_sym2 C, vector T, vector B, output float roughness,
     direction = dl > 0.0 ? d / dl : T;
 }
 
+#ifndef RUGA_GLSL  // a texture by file name: OSL's texture(); GLSL reads textures through MaterialX image nodes
 // Slope moments from a bumpslopes texture (tools/ruga b2r: channels h, dh/du, dh/dv, dh/du^2, dh/dv^2,
 // dh/du dh/dv, per UV unit, v = 1 - t) at st, filtered over the shader's footprint (texture() takes it from
 // the derivatives of st; `blur` widens it). Returns 0 when the file is missing or unreadable (all outputs 0).
@@ -96,6 +97,8 @@ int ruga_moments_lookup(string file, point st, float blur, output float h, outpu
     cov_st = ruga_sym2_make(max(m2[0] - hu * hu, 0.0), -(m2[2] - hu * hv), max(m2[1] - hv * hv, 0.0));
     return 1;
 }
+
+#endif
 
 // Tangent-frame covariance from a parameter-space one: C_ij = p_i^T C_st p_j with p = ruga_pullback_st(e_i).
 ruga_sym2 ruga_cov_st_to_frame(ruga_sym2 c, vector pT, vector pB)

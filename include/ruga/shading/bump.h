@@ -14,7 +14,7 @@
 vector ruga_surface_gradient(vector dP_ds, vector dP_dt, float hs, float ht)
 {
     ruga_sym2 g = ruga_first_fundamental_form(dP_ds, dP_dt);
-    if (!ruga_metric_valid(g))
+    if (ruga_metric_valid(g) == 0)
         return vector(0);
     ruga_sym2 gi = ruga_inverse(g);
     float u = gi.a * hs + gi.b * ht;
@@ -39,7 +39,7 @@ void ruga_st_derivatives(float hx, float hy, vector dst_dx, vector dst_dy, outpu
 void ruga_layer_st_gradient(float height, vector gradient, int connected, vector dst_dx, vector dst_dy,
                             output float hs, output float ht)
 {
-    if (connected) {
+    if (connected != 0) {
         hs = gradient[0];
         ht = gradient[1];
     } else {

@@ -15,8 +15,8 @@ int ruga_tangent_frame(normal Nn, vector dP_ds, output vector T, output vector B
 {
     vector t = dP_ds - dot(dP_ds, Nn) * Nn;
     float l = length(t);
-    int ok = l > 0.0 && isfinite(l);
-    if (ok)
+    int ok = int(l > 0.0 && isfinite(l));
+    if (ok != 0)
         T = t / l;
     else
         T = normalize(fabs(Nn[0]) < 0.9 ? cross(Nn, vector(1, 0, 0)) : cross(Nn, vector(0, 1, 0)));

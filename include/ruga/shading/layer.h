@@ -44,7 +44,7 @@ ruga_layer_frame ruga_layer_bump(point uvp, float hs, float ht, float bs, float 
     float gs = hs + bs, gt = ht + bt;
     o.height_gradient = isfinite(gs + gt) ? vector(gs, gt, 0) : vector(0);
     o.bump_normal = normalize(N);
-    if (ruga_jacobian(P, uvp, fr.dP_ds, fr.dP_dt))
+    if (ruga_jacobian(P, uvp, fr.dP_ds, fr.dP_dt) != 0)
         o.bump_normal = ruga_bump_normal(normalize(N), ruga_surface_gradient(fr.dP_ds, fr.dP_dt, o.height_gradient[0],
                                                                             o.height_gradient[1]));
     o.specular_normal = o.bump_normal;
@@ -58,7 +58,7 @@ ruga_layer_frame ruga_layer_bump(point uvp, float hs, float ht, float bs, float 
 void ruga_layer_pullback(ruga_layer_frame fr, int uv_space, float uv_scale, vector dPref_ds, vector dPref_dt,
                          output vector pT, output vector pB)
 {
-    if (uv_space) {
+    if (uv_space != 0) {
         pT = ruga_pullback_st(fr.dP_ds, fr.dP_dt, fr.T) * uv_scale;
         pB = ruga_pullback_st(fr.dP_ds, fr.dP_dt, fr.B) * uv_scale;
     } else {

@@ -4,7 +4,8 @@
 # Renderer and pipeline integration built from the compiled shaders (part of ALL):
 #   addon      build/ruga_blender.zip: the Blender add-on (extension) with the .oso files, presets.json and the
 #              wiring contract (tools/ruga addon)
-#   materialx  build/materialx/ruga/: MaterialX nodedefs with genosl implementations (tools/ruga mtlx)
+#   materialx  build/materialx/ruga/: MaterialX nodedefs with genosl implementations, and genglsl for
+#              ruga_wrinkles (tools/ruga mtlx)
 #   usd        build/usd/shaders/: UsdShade shader definitions (tools/ruga usdshade --definitions-only)
 # All read the shaders' compiled interfaces, so a new shader or parameter is picked up on the next build.
 # Included from the top-level CMakeLists.txt after the shaders target (uses RUGA_SHADER_OBJECTS).
@@ -30,14 +31,24 @@ add_dependencies(addon shaders)
 # ------------------------------------------------------------------------------------------- materialx
 set(RUGA_MTLX_DIR "${CMAKE_BINARY_DIR}/materialx")
 set(RUGA_MTLX_OUTPUTS "${RUGA_MTLX_DIR}/ruga/ruga_defs.mtlx" "${RUGA_MTLX_DIR}/ruga/genosl/ruga_genosl_impl.mtlx")
+# the shaders with a genglsl implementation too (tools/rugakit/emit/glsl.py GLSL_SHADERS): its function file
+# expands the headers, so it depends on all of them
+set(RUGA_GLSL_SHADERS ruga_wrinkles)
+file(GLOB_RECURSE _ruga_headers CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/include/ruga/*.h")
 foreach(_oso IN LISTS RUGA_SHADER_OBJECTS)
     get_filename_component(_n "${_oso}" NAME_WE)
     list(APPEND RUGA_MTLX_OUTPUTS "${RUGA_MTLX_DIR}/ruga/genosl/mx_${_n}.osl")
+    if(_n IN_LIST RUGA_GLSL_SHADERS)
+        list(APPEND RUGA_MTLX_OUTPUTS "${RUGA_MTLX_DIR}/ruga/genglsl/mx_${_n}.glsl")
+        set(_ruga_glsl_impl "${RUGA_MTLX_DIR}/ruga/genglsl/ruga_genglsl_impl.mtlx")
+    endif()
 endforeach()
+list(APPEND RUGA_MTLX_OUTPUTS ${_ruga_glsl_impl})
 add_custom_command(
     OUTPUT ${RUGA_MTLX_OUTPUTS}
     COMMAND ${_ruga_py_env} -m rugakit.emit.mtlx --out "${RUGA_MTLX_DIR}" ${RUGA_SHADER_OBJECTS}
     DEPENDS ${RUGA_SHADER_OBJECTS} ${RUGA_SHADER_SOURCES} "${CMAKE_SOURCE_DIR}/tools/rugakit/emit/mtlx.py"
+            "${CMAKE_SOURCE_DIR}/tools/rugakit/emit/glsl.py" ${_ruga_headers}
     COMMENT "Writing the MaterialX library ${RUGA_MTLX_DIR}/ruga"
     VERBATIM)
 add_custom_target(materialx ALL DEPENDS ${RUGA_MTLX_OUTPUTS})

@@ -25,7 +25,7 @@ needs_gl = pytest.mark.skipif(GL_MISSING is not None, reason=f"no OpenGL here: {
 def _probe(*args: str) -> subprocess.CompletedProcess:
     # its own process: the PyPI MaterialX wheel, not bpy's (which this test process puts first on sys.path)
     env = dict(os.environ, PYTHONPATH=TOOLS)
-    return subprocess.run([sys.executable, "-m", "rugakit.render.glsl", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "rugakit.site.glsl", *args], capture_output=True, text=True,
                           env=env, timeout=120)
 
 

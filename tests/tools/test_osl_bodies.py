@@ -33,14 +33,21 @@ from clihelp import REPO, ruga
 INCLUDE = os.path.join(REPO, "include")
 SHADERS = sorted(os.path.basename(p)[:-4] for p in glob.glob(os.path.join(REPO, "shaders", "*.osl")))
 #: include/ruga's folders, lowest first (docs/README.md, "Layout of the repository")
-FOLDERS = ("core", "filter", "deform", "host", "response", "noise", "shading", "body")
+#: include/ruga's folders, lowest first (glsl/: the GLSL prelude and host, which only the GLSL pass reads)
+FOLDERS = ("glsl", "core", "filter", "deform", "host", "response", "noise", "shading", "body")
 TOKEN = re.compile(r'"(?:\\.|[^"\\])*"|##|\w+|\S')
+
+
+def _osl_headers() -> list[str]:
+    """include/ruga's headers as OSL reads them: all but glsl/, whose macros map OSL onto GLSL."""
+    paths = sorted(glob.glob(os.path.join(INCLUDE, "ruga", "**", "*.h"), recursive=True))
+    return [p for p in paths if os.path.relpath(p, os.path.join(INCLUDE, "ruga")).split(os.sep)[0] != "glsl"]
 
 
 def _defines() -> dict[str, tuple[list[str] | None, list[str]]]:
     """Every #define of include/ruga: name -> (parameters, or None for an object-like macro; body tokens)."""
     macros = {}
-    for path in sorted(glob.glob(os.path.join(INCLUDE, "ruga", "**", "*.h"), recursive=True)):
+    for path in _osl_headers():
         text = open(path, encoding="utf-8").read().replace("\\\n", " ")
         for m in re.finditer(r"^[ \t]*#[ \t]*define[ \t]+(\w+)(\([^)]*\))?(.*)$", text, re.M):
             params = [a.strip() for a in m.group(2)[1:-1].split(",")] if m.group(2) else None
@@ -110,7 +117,7 @@ def expand(tokens: list[str], macros: dict, hide: frozenset = frozenset()) -> li
 def _structs(macros: dict) -> dict[str, dict[str, str]]:
     """struct name -> {field: type} over include/ruga (fields from macros expanded; arrays as 'type[]')."""
     structs = {}
-    for path in sorted(glob.glob(os.path.join(INCLUDE, "ruga", "**", "*.h"), recursive=True)):
+    for path in _osl_headers():
         text = re.sub(r"//.*$", "", open(path, encoding="utf-8").read(), flags=re.M)
         for m in re.finditer(r"^struct\s+(\w+)\s*\{(.*?)\};", text, re.M | re.S):
             fields = {}
@@ -225,7 +232,7 @@ def test_both_wrappers_expand_the_body_macro(shader):
         name = flag[:-len("_connected")]
         assert f"int {flag} = isconnected({name});" in body
     taken = set(_structs(_defines()))
-    for path in glob.glob(os.path.join(INCLUDE, "ruga", "**", "*.h"), recursive=True):
+    for path in _osl_headers():
         taken |= set(re.findall(r"^\w+ (\w+)\(", open(path, encoding="utf-8").read(), re.M))
     clash = sorted(taken & {f"{shader}_{p['name']}" for p in iface})
     assert not clash, f"{clash}: MaterialX's generated shader declares these for the node's ports"

@@ -4,7 +4,7 @@
 // OSL's language mapped onto GLSL 4.00 (the version MaterialX's genglsl emits), so that the OSL headers under
 // include/ruga compile as GLSL unchanged where a construct maps: tools/rugakit/emit/glsl.py runs them through a
 // C preprocessor with this file included first and RUGA_GLSL defined. The types: point, vector, normal and
-// color are vec3, matrix mat4, and a string parameter is the int MaterialX's GLSL generator makes of an enum
+// color are vec3, vector2 (MaterialX's) vec2, matrix mat4, and a string parameter is the int MaterialX's GLSL generator makes of an enum
 // (its index among the options); output parameters are inout (OSL's may be read before they are written). The
 // builtins: Dx/Dy are dFdx/dFdy, fabs abs, atan2 the two-argument atan, fmod C's truncated remainder (GLSL's mod
 // floors), isfinite from isinf and isnan; warnings and errors, which need strings, are dropped. P and N are globals
@@ -18,6 +18,7 @@
 #define normal vec3
 #define color vec3
 #define matrix mat4
+#define vector2 vec2
 #define string int
 #define output inout
 
@@ -95,9 +96,9 @@ float cbrt(float x) { return sign(x) * pow(abs(x), 1.0 / 3.0); }
 float fmod(float a, float b) { return a - b * trunc(a / b); }
 vec3 fmod(vec3 a, float b) { return a - b * trunc(a / b); }
 
-// OSL's noise("perlin", p, t) (ruga/glsl/noise.h)
+// OSL's noise("perlin", p, t), the one noise() the GLSL bodies call (as a vector: ruga/glsl/noise.h)
+#include "ruga/glsl/noise.h"
 #define noise(kind, p, t) ruga_osl_perlin(p, t)
-float ruga_osl_perlin(vec3 p, float t);
 
 // The shading point and its normal, in object space: set by the implementation from its position and normal
 // inputs before it calls a body.

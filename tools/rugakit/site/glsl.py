@@ -5,9 +5,9 @@ it (GlslRenderer, a GLX context on the display :func:`rugakit.site.display.ruga_
 llvmpipe under Xvfb on a machine without a GPU) and read a float framebuffer back into NumPy.
 
 It needs the PyPI ``MaterialX`` wheel (requirements/render.txt), whose PyMaterialXRenderGlsl bpy's embedded
-MaterialX lacks: run it in a process that does not put bpy's site first (``python -m rugakit.render.glsl``).
+MaterialX lacks: run it in a process that does not put bpy's site first (``python -m rugakit.site.glsl``).
 
-``python -m rugakit.render.glsl --probe [--size N]`` renders two standard-library nodes (``ramplr``,
+``python -m rugakit.site.glsl --probe [--size N]`` renders two standard-library nodes (``ramplr``,
 ``ramptb``) in texture space and prints, as JSON, what each step cost and the largest error against the exact
 ramp: the check that headless GLSL works on this machine.
 """
@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from ..site.display import ruga_display
-from ..site.errors import RugaError
+from .display import ruga_display
+from .errors import RugaError
 
 
 def ruga_materialx_glsl() -> dict[str, Any]:
@@ -144,8 +144,8 @@ def probe(size: int = 256) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m rugakit.render.glsl --probe``: print the probe's report as JSON."""
-    p = argparse.ArgumentParser(prog="python -m rugakit.render.glsl", description=__doc__.split("\n\n")[0])
+    """``python -m rugakit.site.glsl --probe``: print the probe's report as JSON."""
+    p = argparse.ArgumentParser(prog="python -m rugakit.site.glsl", description=__doc__.split("\n\n")[0])
     p.add_argument("--probe", action="store_true", help="render two standard ramps headless and report the cost")
     p.add_argument("--size", type=int, default=256, help="probe image size in pixels (default 256)")
     args = p.parse_args(argv)
@@ -153,12 +153,12 @@ def main(argv: list[str] | None = None) -> int:
         p.print_help()
         return 2
     if args.size < 1 or args.size > 8192:
-        print("python -m rugakit.render.glsl: error: --size must be in [1, 8192]", file=sys.stderr)
+        print("python -m rugakit.site.glsl: error: --size must be in [1, 8192]", file=sys.stderr)
         return 2
     try:
         print(json.dumps(probe(args.size), indent=1))
     except RugaError as exc:
-        print(f"rugakit.render.glsl: error: {exc}", file=sys.stderr)
+        print(f"rugakit.site.glsl: error: {exc}", file=sys.stderr)
         return 1
     return 0
 

@@ -31,6 +31,7 @@ from ..site.errors import RugaError
 from ..site.paths import UDIM_TOKEN, resolve_scene
 from ..site.progress import note, track
 from .camera import check_camera_args, pick_camera, view_frame
+from .glslbake import bake_glsl, check_glsl_job
 from .harness import Session
 from .mapcheck import check_maps
 from .process import run_task
@@ -287,6 +288,10 @@ def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--png", action="store_true",
                    help="also write an 8-bit PNG preview beside each EXR, on the contact sheets' scale (1/max|value|, "
                         "signed data centred on grey); the EXR stays the data")
+    p.add_argument("--backend", choices=("osl", "glsl"), default="osl",
+                   help="osl: the compiled shader in Cycles; glsl: its MaterialX genglsl node drawn over UV space by "
+                        "MaterialX's GLSL renderer (Mesa under Xvfb where no display is set), the same outputs and "
+                        "files (default: %(default)s)")
     p.add_argument("--udim", metavar="TILES",
                    help="bake UDIM tiles into one file each: 'auto' (the tiles the UVs touch), 1001,1002 or "
                         "1001-1012; output names hold the <UDIM> token for the tile number")
@@ -305,6 +310,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace, pool: Any, width: int, height: int, outputs: list[tuple[str, str]]) -> int:
+    if args.backend == "glsl":
+        check_glsl_job(os.path.splitext(os.path.basename(args.shader))[0], outputs,
+                       {"--frames": args.frames, "--udim": args.udim, "--scheduler": args.scheduler,
+                        "--png": args.png})
     iface, params, stage, scene = prepare(args, args.shader)
     for name, _ in outputs:
         iface.check_output(name)
@@ -320,6 +329,10 @@ def _run(args: argparse.Namespace, pool: Any, width: int, height: int, outputs: 
     job = {"scene": scene, "iface": iface, "params": params, "outputs": outputs, "res": (width, height),
            "udim": bool(args.udim), "png": args.png, "threads": args.threads, "verbose": args.verbose,
            "stage": (args.frame, args.subdivision, args.subdiv_levels, args.bind, args.rest_attribute)}
+    if args.backend == "glsl":
+        for out in bake_glsl(job, args.frame, lambda name: metadata(iface, scene, args.frame, name, params)):
+            print(out)
+        return 0
     if not args.frames:
         for out in FrameBaker(job).bake(args.frame, tiles, pose=False):
             print(out)

@@ -1,0 +1,121 @@
+# SPDX-License-Identifier: BSD-3-Clause
+# Copyright Contributors to the Ruga Project.
+"""``ruga bake --backend glsl``: the same bake contract as the OSL backend (UV-space outputs, 32-bit float EXRs
+of the same names, channels and layout), drawn by MaterialX's GLSL renderer from the shader's genglsl node.
+
+The geometry is the OSL backend's: a harness session builds the meshes (the same subdivision, the same rest
+pose) and this module reads back each triangle corner's UV, world-space position and shading normal, and its
+rest position (object space times the object's mean scale, the OSL binding's analysis space). A process of its
+own (``rugakit.render.glsluv``, the PyPI MaterialX wheel) draws every output over UV space; this one writes the
+EXRs, with the OSL backend's metadata and ``ruga:backend = glsl``.
+
+Not covered yet (refused, saying so): --frames, --udim and --scheduler, the coverage output, and per-vertex
+primvars bound to inputs (region masks, the per-vertex strain).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from typing import Any
+
+import numpy as np
+
+from ..io.exr import write_exr
+from ..io.usdmesh import read_stage
+from ..site.errors import RugaError
+from ..site.paths import REPO_ROOT, build_dir
+from .harness import Session
+
+
+def library_dir() -> str:
+    """The MaterialX library the build writes (build/materialx/ruga)."""
+    return os.path.join(build_dir(), "materialx", "ruga")
+
+
+def check_glsl_job(shader: str, outputs: list[tuple[str, str]], options: dict[str, Any]) -> None:
+    """Refuse what the GLSL backend does not do, before anything loads."""
+    for flag, value in options.items():
+        if value:
+            raise RugaError(f"--backend glsl bakes one frame into one tile: {flag} is not supported with it")
+    if not os.path.isfile(os.path.join(library_dir(), "genglsl", f"mx_{shader}.glsl")):
+        raise RugaError(f"--backend glsl: {shader} has no genglsl implementation in {library_dir()} (GLSL "
+                        "implementations exist for ruga_wrinkles; run 'cmake --build build' to write them)")
+    for name, _ in outputs:
+        if name == "coverage":
+            raise RugaError("--backend glsl: the coverage output is not supported (uncovered pixels are 0)")
+
+
+def corner_arrays(session: Any) -> dict[str, np.ndarray]:
+    """Every triangle corner of the session's meshes: ``uv`` (n, 2), ``p`` world position, ``n`` unit world
+    normal and ``rest`` (the rest pose in analysis space), each (n, 3) float64."""
+    parts: dict[str, list[np.ndarray]] = {"uv": [], "p": [], "n": [], "rest": []}
+    for ob in session.objects:
+        me = ob.data
+        tris = np.empty(len(me.loop_triangles) * 3, np.int32)
+        me.loop_triangles.foreach_get("loops", tris)
+        loop_vert = np.empty(len(me.loops), np.int32)
+        me.loops.foreach_get("vertex_index", loop_vert)
+        co = np.empty(len(me.vertices) * 3, np.float32)
+        me.vertices.foreach_get("co", co)
+        rest = np.empty(len(me.vertices) * 3, np.float32)
+        me.attributes[session.rest_attribute].data.foreach_get("vector", rest)
+        uv = np.empty(len(me.loops) * 2, np.float32)
+        me.uv_layers["st"].data.foreach_get("uv", uv)
+        nrm = np.empty(len(me.loops) * 3, np.float32)
+        me.corner_normals.foreach_get("vector", nrm)
+        m = np.array(ob.matrix_world, dtype=np.float64)  # column vectors
+        lin = m[:3, :3]
+        scale = abs(np.linalg.det(lin)) ** (1.0 / 3.0) or 1.0
+        verts = co.reshape(-1, 3).astype(np.float64)[loop_vert[tris]]
+        normals = nrm.reshape(-1, 3).astype(np.float64)[tris] @ np.linalg.inv(lin)  # inverse transpose, as rows
+        normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-30)
+        parts["uv"].append(uv.reshape(-1, 2).astype(np.float64)[tris])
+        parts["p"].append(verts @ lin.T + m[:3, 3])
+        parts["n"].append(normals)
+        parts["rest"].append(rest.reshape(-1, 3).astype(np.float64)[loop_vert[tris]] * scale)
+    if not parts["uv"]:
+        raise RugaError("the scene has no mesh to bake")
+    return {k: np.concatenate(v) for k, v in parts.items()}
+
+
+def draw(corners: dict[str, np.ndarray], shader: str, params: dict[str, Any], outputs: list[str],
+         res: tuple[int, int]) -> dict[str, np.ndarray]:
+    """Run the drawing process (rugakit.render.glsluv) on the corners; the outputs as (H, W, C) float32."""
+    with tempfile.TemporaryDirectory(prefix="ruga-glsl-") as work:
+        mesh, result, job_path = (os.path.join(work, f) for f in ("mesh.npz", "result.npz", "job.json"))
+        np.savez(mesh, **corners)
+        job = {"library": library_dir(), "shader": shader, "params": params, "outputs": outputs,
+               "res": list(res), "mesh": mesh, "result": result}
+        with open(job_path, "w", encoding="utf-8") as fh:
+            json.dump(job, fh)
+        env = dict(os.environ, PYTHONPATH=os.path.join(REPO_ROOT, "tools"))
+        proc = subprocess.run([sys.executable, "-m", "rugakit.render.glsluv", job_path], capture_output=True,
+                              text=True, env=env)
+        if proc.returncode != 0:
+            last = (proc.stderr.strip().splitlines() or [f"exit status {proc.returncode}"])[-1]
+            raise RugaError(f"the GLSL bake failed: {last}")
+        with np.load(result) as baked:
+            return {k: baked[k] for k in baked.files}
+
+
+def bake_glsl(job: dict[str, Any], frame: float | None, meta: Any) -> list[str]:
+    """The OSL backend's bake ``job`` (render.bake) through GLSL: the session's meshes, drawn, written as EXRs;
+    ``meta(name)`` gives an output's metadata. Returns the paths written."""
+    frame_, subdivision, levels, bind, rest_attribute = job["stage"]
+    session = Session(threads=job["threads"], quiet=not job["verbose"])
+    session.load_stage(read_stage(job["scene"], frame_), subdivision, levels, bind, rest_attribute)
+    if session.primvars:
+        raise RugaError(f"--backend glsl: the meshes bind per-vertex primvars ({', '.join(session.primvars)}), "
+                        "which the GLSL bake does not carry yet")
+    corners = corner_arrays(session)
+    params = {k: (list(v) if isinstance(v, tuple) else v) for k, v in job["params"].items()}
+    baked = draw(corners, job["iface"].name, params, [name for name, _ in job["outputs"]], job["res"])
+    written = []
+    for name, path in job["outputs"]:
+        write_exr(path, baked[name], {**meta(name), "ruga:backend": "glsl"})
+        written.append(path)
+    return written

@@ -1,0 +1,209 @@
+# SPDX-License-Identifier: BSD-3-Clause
+# Copyright Contributors to the Ruga Project.
+"""The drawing half of ``ruga bake --backend glsl``: a shader's genglsl node drawn over UV space by MaterialX's
+GLSL renderer, one output a draw, read back as float arrays.
+
+``python -m rugakit.render.glsluv JOB.json`` runs in a process of its own (the PyPI MaterialX wheel, which has
+the GLSL renderer, not bpy's): ``rugakit.render.glslbake`` writes the job (the shader, its values, the outputs,
+the resolution, the MaterialX library and an .npz of the mesh's triangle corners) and reads back the .npz of
+the outputs it names.
+
+The mesh reaches MaterialX's GLSL renderer as a glTF file (its Python binding cannot fill a mesh's streams), the
+one format it reads with enough streams; each triangle corner is its own vertex, so UV seams cost nothing. What
+each stream carries:
+
+    POSITION    (2u - 1, 2v - 1, Pref.y)   the UV layout, drawn by an identity camera whose projection zeroes z
+    TEXCOORD_0  (u, v, Pref.z)             loaded without MaterialX's v flip
+    COLOR_0     (P.x, P.y, P.z, Pref.x)    the deformed position (world space, as OSL's P)
+    NORMAL      N                          the shading normal (world space, unit)
+
+The bake document instances the internal node ND_<shader>_genglsl (emit.glsl), whose ``position`` and ``normal``
+inputs take P and N from those streams, ``Pref`` reassembled from its three places and ``st`` from the texture
+coordinate; every other input is bound to its value as a uniform (MaterialX writes uniform defaults into the
+source with six decimals, so values are set exactly after linking). Framebuffer row 0 is v = 0; the arrays are
+flipped to the bake contract's row 0 at the top. Pixels no triangle covers are 0.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import sys
+from typing import Any
+
+import numpy as np
+
+from ..site.display import ruga_display
+from ..site.errors import RugaError
+from ..site.glsl import GlslTarget, image_array
+
+#: MaterialX output type -> channels the bake keeps
+CHANNELS = {"float": 1, "integer": 1, "vector3": 3, "color3": 3}
+
+
+def write_gltf(path: str, uv: np.ndarray, p: np.ndarray, n: np.ndarray, rest: np.ndarray) -> None:
+    """One glTF 2.0 file (buffer inline) of unshared triangle corners, the streams packed as the module doc
+    says."""
+    count = len(uv)
+    streams = {
+        "POSITION": np.column_stack([2.0 * uv[:, 0] - 1.0, 2.0 * uv[:, 1] - 1.0, rest[:, 1]]),
+        "TEXCOORD_0": np.column_stack([uv[:, 0], uv[:, 1], rest[:, 2]]),
+        "COLOR_0": np.column_stack([p, rest[:, 0]]),
+        "NORMAL": n,
+    }
+    blob, views, accessors, attributes = b"", [], [], {}
+    for i, (name, data) in enumerate(streams.items()):
+        raw = np.ascontiguousarray(data, dtype=np.float32)
+        views.append({"buffer": 0, "byteOffset": len(blob), "byteLength": raw.nbytes})
+        acc = {"bufferView": i, "componentType": 5126, "count": count, "type": f"VEC{raw.shape[1]}"}
+        if name == "POSITION":
+            acc["min"], acc["max"] = raw.min(axis=0).tolist(), raw.max(axis=0).tolist()
+        accessors.append(acc)
+        attributes[name] = i
+        blob += raw.tobytes()
+    index = np.arange(count, dtype=np.uint32)
+    views.append({"buffer": 0, "byteOffset": len(blob), "byteLength": index.nbytes})
+    accessors.append({"bufferView": len(views) - 1, "componentType": 5125, "count": count, "type": "SCALAR"})
+    blob += index.tobytes()
+    gltf = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+            "meshes": [{"primitives": [{"attributes": attributes, "indices": len(accessors) - 1}]}],
+            "buffers": [{"byteLength": len(blob),
+                         "uri": "data:application/octet-stream;base64," + base64.b64encode(blob).decode()}],
+            "bufferViews": views, "accessors": accessors}
+    with open(path, "w", encoding="utf-8") as fh:
+        json.dump(gltf, fh)
+
+
+def _geometry(doc: Any, node: Any) -> None:
+    """Connect the node's position, normal, Pref and st to the mesh streams (module doc)."""
+    def add(category: str, name: str, kind: str, **inputs: Any) -> Any:
+        n = doc.addNode(category, name, kind)
+        for k, v in inputs.items():
+            if isinstance(v, str) and doc.getNode(v) is not None:
+                n.addInput(k, doc.getNode(v).getType()).setConnectedNode(doc.getNode(v))
+            else:
+                n.setInputValue(k, v)
+        return n
+
+    add("geomcolor", "stream_color", "color4", index=0)
+    add("position", "stream_position", "vector3", space="object")
+    add("texcoord", "stream_uvw", "vector3", index=0)
+    add("normal", "stream_normal", "vector3", space="object")
+    for i, name in enumerate(("x", "y", "z")):
+        add("extract", f"p_{name}", "float", **{"in": "stream_color", "index": i})
+    add("extract", "rest_x", "float", **{"in": "stream_color", "index": 3})
+    add("extract", "rest_y", "float", **{"in": "stream_position", "index": 2})
+    add("extract", "rest_z", "float", **{"in": "stream_uvw", "index": 2})
+    add("combine3", "p_def", "vector3", in1="p_x", in2="p_y", in3="p_z")
+    add("combine3", "p_rest", "vector3", in1="rest_x", in2="rest_y", in3="rest_z")
+    add("extract", "st_u", "float", **{"in": "stream_uvw", "index": 0})  # one texcoord node: a second of another
+    add("extract", "st_v", "float", **{"in": "stream_uvw", "index": 1})  # type would redeclare the stream
+    add("combine2", "stream_st", "vector2", in1="st_u", in2="st_v")
+    for inp, src in (("position", "p_def"), ("normal", "stream_normal"), ("Pref", "p_rest"), ("st", "stream_st")):
+        node.addInput(inp, doc.getNode(src).getType()).setConnectedNode(doc.getNode(src))
+
+
+def _uniform_value(mx: Any, port: Any, value: Any) -> Any:
+    """A MaterialX Value for an input's uniform, written with all of a float's digits: an enum string as its
+    option index (as the generator makes it), numbers and vectors as their own type."""
+    kind = port.getType()
+    if kind == "string":
+        options = port.getAttribute("enum").split(",")
+        if value not in options:
+            raise RugaError(f"{port.getName()} = {value!r} is not one of {', '.join(options)}")
+        return mx.Value.createValueFromStrings(str(options.index(value)), "integer")
+    if kind == "integer":
+        return mx.Value.createValueFromStrings(str(int(value)), "integer")
+    if kind == "float":
+        return mx.Value.createValueFromStrings(f"{float(value):.9g}", "float")
+    if kind in ("vector3", "color3"):
+        if hasattr(value, "asTuple"):  # a nodedef default: a MaterialX Vector3 / Color3
+            value = value.asTuple()
+        vals = list(value) if isinstance(value, (list, tuple)) else [float(value)] * 3
+        return mx.Value.createValueFromStrings(", ".join(f"{float(x):.9g}" for x in vals), kind)
+    raise RugaError(f"{port.getName()}: inputs of type {kind} cannot be set in the GLSL bake")
+
+
+class UvBaker:
+    """One shader's node drawn over UV space: a GLSL target, the mesh, and the document that instances it."""
+
+    def __init__(self, job: dict[str, Any], gltf: str) -> None:
+        lib = job["library"]
+        name = job["shader"]
+        self.width, self.height = job["res"]
+        self.target = GlslTarget(self.width, self.height, [os.path.join(lib, "ruga_defs.mtlx"),
+                                                           os.path.join(lib, "genglsl", "ruga_genglsl_impl.mtlx")])
+        self.target.add_source_path(os.path.join(lib, "genglsl"))
+        m = self.target.m
+        self.mx = m["mx"]
+        renderer = self.target.renderer
+        handler = renderer.getGeometryHandler()
+        handler.addLoader(m["render"].CgltfLoader.create())
+        if not handler.loadGeometry(self.mx.FilePath(gltf), True):  # True: MaterialX keeps v as written
+            raise RugaError(f"MaterialX could not load the bake mesh {gltf}")
+        camera = renderer.getCamera()
+        flat = self.mx.Matrix44(1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1)  # z_clip = 0: Pref.y rides in z
+        camera.setWorldMatrix(self.mx.Matrix44.IDENTITY)
+        camera.setViewMatrix(self.mx.Matrix44.IDENTITY)
+        camera.setProjectionMatrix(flat)
+        self.nodedef = self.target.libs.getNodeDef(f"ND_{name}_genglsl")
+        if self.nodedef is None:
+            raise RugaError(f"{lib}: no ND_{name}_genglsl (the genglsl library of {name}): run the build")
+        self.doc = self.mx.createDocument()
+        self.doc.importLibrary(self.target.libs)
+        self.node = self.doc.addNodeInstance(self.nodedef, name)
+        _geometry(self.doc, self.node)
+        for k in job["params"]:
+            if self.nodedef.getInput(k) is None:
+                raise RugaError(f"{name} has no input '{k}' in its genglsl nodedef")
+        bound = {"Pref", "st", "position", "normal"}  # from the mesh streams (_geometry)
+        self.values = {i.getName(): job["params"].get(i.getName(), i.getValue())
+                       for i in self.nodedef.getInputs() if i.getName() not in bound}
+        self.name = name
+
+    def bake(self, output: str) -> np.ndarray:
+        """One output as (H, W, C) float32, row 0 at the top (v = 1)."""
+        port = self.nodedef.getOutput(output)
+        if port is None or port.getType() not in CHANNELS:
+            raise RugaError(f"{self.name} has no float or vector output '{output}' in GLSL")
+        out = self.doc.getOutput(f"bake_{output}") or self.doc.addOutput(f"bake_{output}", port.getType())
+        out.setNodeName(self.name)
+        out.setOutputString(output)
+        self.target.compile(out, f"bake_{self.name}_{output}")
+        for k, v in self.values.items():
+            self.target.renderer.updateUniform(f"{self.name}_{k}", _uniform_value(self.mx, self.nodedef.getInput(k), v))
+        self.target.renderer.render()
+        img = image_array(self.target.renderer.captureImage(None))
+        return np.ascontiguousarray(img[::-1, :, :CHANNELS[port.getType()]])
+
+
+def run_job(job_path: str) -> None:
+    """Bake every output the job names into its result .npz (module doc)."""
+    with open(job_path, encoding="utf-8") as fh:
+        job = json.load(fh)
+    mesh = np.load(job["mesh"])
+    gltf = os.path.join(os.path.dirname(job_path), "mesh.gltf")
+    write_gltf(gltf, mesh["uv"], mesh["p"], mesh["n"], mesh["rest"])
+    with ruga_display():
+        baker = UvBaker(job, gltf)
+        baked = {name: baker.bake(name) for name in job["outputs"]}
+    np.savez(job["result"], **baked)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m rugakit.render.glsluv JOB.json``."""
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 1:
+        print("usage: python -m rugakit.render.glsluv JOB.json", file=sys.stderr)
+        return 2
+    try:
+        run_job(args[0])
+    except RugaError as exc:
+        print(f"rugakit.render.glsluv: error: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

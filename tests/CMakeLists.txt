@@ -17,7 +17,8 @@ set(RUGA_TEST_ENV "RUGA_BUILD_DIR=${CMAKE_BINARY_DIR}" "PYTHONPATH=${CMAKE_SOURC
 set(RUGA_TEST_COSTS "tools/fuzz=430" "tools/fitted_presets=220" "tools/fit=160" "tools/bench=125" "tools/cluster=95"
                     "shaders/wrinklemaps_face=90" "shaders/binding=70" "shaders/wrinkles=60"
                     "tools/integration_blender=60" "tools/robustness=55" "tools/quickstart=55" "shaders/face=50"
-                    "shaders/deform_planes=45" "tools/integration_mtlx=40" "tools/regress=40" "shaders/folds=40")
+                    "shaders/deform_planes=45" "tools/integration_mtlx=40" "tools/regress=40" "shaders/folds=40"
+                    "tools/glsl_bake=90")
 
 # The tools tests prove the front ends over the OSL embedded in bpy, so empty RUGA_OSLC/RUGA_OSLINFO keep
 # `ruga oslc`/`ruga info` on it even where upstream OSL is built; tools/upstream_osl tests the upstream paths.

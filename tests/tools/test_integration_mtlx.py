@@ -81,7 +81,7 @@ def test_genglsl_validates_and_compiles(library):
     internal = root.find("nodedef[@name='ND_ruga_wrinkles_genglsl']")
     public = ET.parse(out / "ruga" / "ruga_defs.mtlx").getroot().find("nodedef[@name='ND_ruga_wrinkles']")
     names = [e.get("name") for e in public.findall("input")]
-    assert [e.get("name") for e in internal.findall("input")] == names + ["position", "normal"]
+    assert [e.get("name") for e in internal.findall("input")] == names + ["position", "normal", "bake_footprint"]
     body = graph.find("ruga_wrinkles_genglsl")
     assert {e.get("name"): e.get("interfacename") for e in body.findall("input") if e.get("interfacename")} == \
         {n: n for n in names}

@@ -6,7 +6,7 @@
 // C preprocessor with this file included first and RUGA_GLSL defined. The types: point, vector, normal and
 // color are vec3, vector2 (MaterialX's) vec2, matrix mat4, and a string parameter is the int MaterialX's GLSL generator makes of an enum
 // (its index among the options); output parameters are inout (OSL's may be read before they are written). The
-// builtins: Dx/Dy are dFdx/dFdy, fabs abs, atan2 the two-argument atan, fmod C's truncated remainder (GLSL's mod
+// builtins: Dx/Dy are dFdx/dFdy (or a footprint's combination of them), fabs abs, atan2 the two-argument atan, fmod C's truncated remainder (GLSL's mod
 // floors), isfinite from isinf and isnan; warnings and errors, which need strings, are dropped. P and N are globals
 // the implementation sets from its inputs before it calls a body.
 
@@ -51,8 +51,9 @@
 #define shared ruga_shared_
 #define sizeof ruga_sizeof_
 
-#define Dx(x) dFdx(x)
-#define Dy(x) dFdy(x)
+// Dx/Dy: screen derivatives, or their combination along the footprint basis (ruga_bake_footprint)
+#define Dx(e) (ruga_dx_basis[0] * dFdx(e) + ruga_dx_basis[1] * dFdy(e))
+#define Dy(e) (ruga_dy_basis[0] * dFdx(e) + ruga_dy_basis[1] * dFdy(e))
 #define fabs(x) abs(x)
 #define atan2(y, x) atan(y, x)
 // stdosl.h's constants, with its digits
@@ -104,5 +105,30 @@ vec3 fmod(vec3 a, float b) { return a - b * trunc(a / b); }
 // inputs before it calls a body.
 vec3 P;
 vec3 N;
+
+// The screen offsets Dx and Dy step along (the screen axes unless ruga_bake_footprint sets them).
+vec2 ruga_dx_basis = vec2(1.0, 0.0);
+vec2 ruga_dy_basis = vec2(0.0, 1.0);
+
+// The footprint of a Cycles bake, for a UV-space draw to filter as the OSL bake does: Cycles hands a baked shader
+// an isotropic footprint on the surface, Dx(P) and Dy(P) orthonormal tangents of length r = (|dP/dx| + |dP/dy|)
+// / 4 for the pixel steps of the UV image (half of the mean pixel step), and every other derivative follows
+// through the surface. Here Dx steps the screen offset a with [dFdx(P) dFdy(P)] a = r t1 (least squares), Dy
+// likewise along t2, t1 and t2 orthonormal in the triangle's plane; a degenerate triangle keeps the screen axes.
+void ruga_bake_footprint()
+{
+    vec3 px = dFdx(P), py = dFdy(P);
+    float g00 = dot(px, px), g01 = dot(px, py), g11 = dot(py, py);
+    float det = g00 * g11 - g01 * g01;
+    vec3 n = cross(px, py);
+    if (!(det > 0.0) || !(dot(n, n) > 0.0))
+        return;
+    float r = 0.25 * (sqrt(g00) + sqrt(g11));
+    vec3 t1 = px / sqrt(g00);
+    vec3 t2 = normalize(cross(n, t1));
+    vec2 a = vec2(dot(px, t1), dot(py, t1)) * r, b = vec2(dot(px, t2), dot(py, t2)) * r;
+    ruga_dx_basis = vec2(g11 * a.x - g01 * a.y, g00 * a.y - g01 * a.x) / det;
+    ruga_dy_basis = vec2(g11 * b.x - g01 * b.y, g00 * b.y - g01 * b.x) / det;
+}
 
 #endif  // RUGA_GLSL_PRELUDE_H

@@ -19,8 +19,8 @@ generator turns an enum string into its index). A string literal in a comparison
 way, and is refused.
 
 Why a nodegraph: GLSL has no P and N; MaterialX hands a GLSL function only its arguments. ND_<name> keeps the
-shader's interface, and its genglsl nodegraph feeds the internal node, whose nodedef adds ``position`` and
-``normal`` after ND_<name>'s inputs, from MaterialX's standard position and normal nodes in object space (the
+shader's interface, and its genglsl nodegraph feeds the internal node, whose nodedef adds ``position``,
+``normal`` and ``bake_footprint`` after ND_<name>'s inputs (this one left 0 by the nodegraph: screen derivatives), from MaterialX's standard position and normal nodes in object space (the
 space the OSL binding compares P and the rest pose in). The internal node's inputs all pass through from the
 graph's interface (``interfacename``).
 """
@@ -88,8 +88,8 @@ def glsl_function(info: dict[str, Any], wrapper: Callable[[dict[str, Any]], str]
 
 
 def _internal_nodedef(doc: Any, nd: Any, name: str) -> Any:
-    """ND_<name>_genglsl: ND_<name>'s inputs (with their values, enums and uniform flags), position and normal,
-    and its outputs."""
+    """ND_<name>_genglsl: ND_<name>'s inputs (with their values, enums and uniform flags), position, normal and
+    bake_footprint, and its outputs."""
     internal = doc.addNodeDef(f"ND_{name}_genglsl", "", f"{name}_genglsl")
     for o in list(internal.getOutputs()):
         internal.removeOutput(o.getName())
@@ -102,6 +102,7 @@ def _internal_nodedef(doc: Any, nd: Any, name: str) -> Any:
                 port.setAttribute(attr, src.getAttribute(attr))
     for g in GEOMETRY_INPUTS:
         internal.addInput(g, "vector3")
+    internal.addInput("bake_footprint", "integer").setValue(0)  # 1: filter as a Cycles bake (glsl/prelude.h)
     for out in nd.getOutputs():
         internal.addOutput(out.getName(), out.getType())
     return internal

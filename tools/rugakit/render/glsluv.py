@@ -21,7 +21,8 @@ The bake document instances the internal node ND_<shader>_genglsl (emit.glsl), w
 inputs take P and N from those streams, ``Pref`` reassembled from its three places and ``st`` from the texture
 coordinate; every other input is bound to its value as a uniform (MaterialX writes uniform defaults into the
 source with six decimals, so values are set exactly after linking). Framebuffer row 0 is v = 0; the arrays are
-flipped to the bake contract's row 0 at the top. Pixels no triangle covers are 0.
+flipped to the bake contract's row 0 at the top. Pixels no triangle covers are 0. Blender's bake samples each
+pixel 0.001 and 0.002 pixels past its centre (BLENDER_BAKE_OFFSET); the layout is shifted to sample the same UVs.
 """
 
 from __future__ import annotations
@@ -40,14 +41,20 @@ from ..site.glsl import GlslTarget, image_array
 
 #: MaterialX output type -> channels the bake keeps
 CHANNELS = {"float": 1, "integer": 1, "vector3": 3, "color3": 3}
+#: where Blender's bake samples a pixel, in pixels beyond its centre (u, v): it maps UVs to pixels as
+#: uv * size - (0.5 + 0.001) and uv * size - (0.5 + 0.002), so the OSL backend's pixel holds the shader there
+BLENDER_BAKE_OFFSET = (0.001, 0.002)
 
 
-def write_gltf(path: str, uv: np.ndarray, p: np.ndarray, n: np.ndarray, rest: np.ndarray) -> None:
+def write_gltf(path: str, uv: np.ndarray, p: np.ndarray, n: np.ndarray, rest: np.ndarray,
+               res: tuple[int, int]) -> None:
     """One glTF 2.0 file (buffer inline) of unshared triangle corners, the streams packed as the module doc
-    says."""
+    says; the layout is shifted by BLENDER_BAKE_OFFSET so that each pixel centre of a ``res`` image samples the
+    UVs Blender's bake samples."""
     count = len(uv)
+    du, dv = BLENDER_BAKE_OFFSET[0] / res[0], BLENDER_BAKE_OFFSET[1] / res[1]
     streams = {
-        "POSITION": np.column_stack([2.0 * uv[:, 0] - 1.0, 2.0 * uv[:, 1] - 1.0, rest[:, 1]]),
+        "POSITION": np.column_stack([2.0 * (uv[:, 0] - du) - 1.0, 2.0 * (uv[:, 1] - dv) - 1.0, rest[:, 1]]),
         "TEXCOORD_0": np.column_stack([uv[:, 0], uv[:, 1], rest[:, 2]]),
         "COLOR_0": np.column_stack([p, rest[:, 0]]),
         "NORMAL": n,
@@ -160,6 +167,7 @@ class UvBaker:
         bound = {"Pref", "st", "position", "normal"}  # from the mesh streams (_geometry)
         self.values = {i.getName(): job["params"].get(i.getName(), i.getValue())
                        for i in self.nodedef.getInputs() if i.getName() not in bound}
+        self.values["bake_footprint"] = 1  # filter to the footprint a Cycles bake gives the OSL shader
         self.name = name
 
     def bake(self, output: str) -> np.ndarray:
@@ -184,7 +192,7 @@ def run_job(job_path: str) -> None:
         job = json.load(fh)
     mesh = np.load(job["mesh"])
     gltf = os.path.join(os.path.dirname(job_path), "mesh.gltf")
-    write_gltf(gltf, mesh["uv"], mesh["p"], mesh["n"], mesh["rest"])
+    write_gltf(gltf, mesh["uv"], mesh["p"], mesh["n"], mesh["rest"], tuple(job["res"]))
     with ruga_display():
         baker = UvBaker(job, gltf)
         baked = {name: baker.bake(name) for name in job["outputs"]}

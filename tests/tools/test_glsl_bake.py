@@ -1,0 +1,115 @@
+# SPDX-License-Identifier: BSD-3-Clause
+# Copyright Contributors to the Ruga Project.
+"""``ruga bake --backend glsl`` against the OSL bakes: on the shipped planes and the elbow, at a working resolution
+and at a low one (the filtered regime: each pixel spans several folds' worth of footprint), the GLSL pattern is the
+OSL pattern. Per output, over the pixels both backends cover:
+
+- height: rms difference within 1 % of the OSL height's standard deviation;
+- wrinkle_amount (dimensionless): rms difference within 1 % of the OSL wrinkle_amount's rms;
+- compression_dir: within 1 degree wherever the OSL compression exceeds 2 %;
+- bump_normal: within 0.5 degree, off the charts' edge pixels (whose 3x3 neighbourhood both cover: a
+  rasteriser and Blender's bake may give an edge pixel to different triangles). With the phasor folds a few
+  pixels (at most 1 in 1000) may differ by up to 2 degrees: near the phasor's singularities, where the kernels'
+  complex sum vanishes, its phase and so the crease's slope turn on rounding (the Gabor option, which has none,
+  stays within 0.5 degree everywhere: the elbow is baked with it too);
+- the covered pixels agree but for a few on the charts' edges.
+
+Every reference is an OSL bake of the same command; nothing here is a stored GLSL output. Skipped, saying why,
+where no OpenGL can be had (tools/install-gl-deps installs Xvfb and Mesa).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from clihelp import ruga
+from rugakit.io.exr import read_exr
+from rugakit.site.display import ruga_gl_missing
+
+GL_MISSING = ruga_gl_missing()
+pytestmark = pytest.mark.skipif(GL_MISSING is not None, reason=f"no OpenGL here: {GL_MISSING}")
+OUTPUTS = ("height", "wrinkle_amount", "compression", "compression_dir", "bump_normal")
+#: (scene, resolution, extra arguments): the planes at a working resolution, the uniaxial plane and the elbow
+#: also low (the filtered regime), the elbow bent 120 degrees at frame 24 (Catmull-Clark, 2 levels)
+CASES = [
+    ("plane_uniaxial_compress", 128, ()),
+    ("plane_uniaxial_compress", 32, ()),
+    ("plane_biaxial", 64, ()),
+    ("plane_pure_shear", 64, ()),
+    ("plane_simple_shear", 64, ()),
+    ("plane_nonconformal", 64, ()),
+    ("elbow", 160, ("--frame", "24")),
+    ("elbow", 64, ("--frame", "24")),
+    ("elbow", 160, ("--frame", "24", "--param", "fold_noise=gabor")),
+]
+
+
+def _bake(tmp_path, backend: str, scene: str, res: int, extra: tuple[str, ...]) -> dict[str, np.ndarray]:
+    outs = []
+    for o in OUTPUTS:
+        outs += ["-o", f"{o}={tmp_path}/{backend}_{o}.exr"]
+    proc = ruga("bake", "--backend", backend, "--shader", "ruga_wrinkles", scene, "--res", str(res), str(res),
+                *extra, *outs)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return {o: read_exr(f"{tmp_path}/{backend}_{o}.exr").astype(np.float64) for o in OUTPUTS}
+
+
+def _angle(a: np.ndarray, b: np.ndarray, signless: bool = False) -> np.ndarray:
+    na = a / np.maximum(np.linalg.norm(a, axis=-1, keepdims=True), 1e-30)
+    nb = b / np.maximum(np.linalg.norm(b, axis=-1, keepdims=True), 1e-30)
+    dot = (na * nb).sum(-1)
+    return np.degrees(np.arccos(np.clip(np.abs(dot) if signless else dot, -1.0, 1.0)))
+
+
+def _interior(mask: np.ndarray) -> np.ndarray:
+    """Pixels whose 3x3 neighbourhood lies in ``mask``."""
+    m = np.pad(mask, 1)
+    h, w = mask.shape
+    return np.all([m[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] for dy in (-1, 0, 1) for dx in (-1, 0, 1)], axis=0)
+
+
+@pytest.mark.parametrize("scene, res, extra", CASES, ids=[f"{s}-{r}" + ("-gabor" if "fold_noise=gabor" in e else "")
+                                                           for s, r, e in CASES])
+def test_glsl_bake_matches_osl(tmp_path, scene, res, extra):
+    osl = _bake(tmp_path, "osl", scene, res, extra)
+    glsl = _bake(tmp_path, "glsl", scene, res, extra)
+    cov_osl = np.abs(osl["bump_normal"]).sum(-1) > 0
+    cov_glsl = np.abs(glsl["bump_normal"]).sum(-1) > 0
+    both = cov_osl & cov_glsl
+    assert both.sum() > 0.2 * res * res
+    assert (cov_osl ^ cov_glsl).sum() <= max(4, 0.002 * cov_osl.sum()), "covered pixels differ beyond the edges"
+
+    h_osl, h_glsl = osl["height"][..., 0], glsl["height"][..., 0]
+    sd = h_osl[both].std()
+    assert sd > 0, "the OSL bake has no folds: nothing is compared"
+    rms = np.sqrt(np.mean((h_glsl - h_osl)[both] ** 2))
+    assert rms <= 0.01 * sd, f"height: rms {rms:.3g} = {100 * rms / sd:.3f} % of the OSL sd {sd:.3g}"
+
+    w_osl, w_glsl = osl["wrinkle_amount"][..., 0], glsl["wrinkle_amount"][..., 0]
+    scale = np.sqrt(np.mean(w_osl[both] ** 2))
+    rms = np.sqrt(np.mean((w_glsl - w_osl)[both] ** 2))
+    assert rms <= 0.01 * scale, f"wrinkle_amount: rms {rms:.3g}, {100 * rms / scale:.3f} % of its rms {scale:.3g}"
+
+    compressed = both & (osl["compression"][..., 0] > 0.02)
+    assert compressed.any()
+    ang = _angle(osl["compression_dir"], glsl["compression_dir"], signless=True)[compressed]
+    assert ang.max() <= 1.0, f"compression_dir: {ang.max():.3f} degrees apart"
+
+    inner = _interior(both)
+    ang = _angle(osl["bump_normal"], glsl["bump_normal"])[inner]
+    report = f"bump_normal: {ang.max():.3f} degrees apart, {100 * np.mean(ang > 0.5):.3f} % of pixels beyond 0.5"
+    if "fold_noise=gabor" in extra:
+        assert ang.max() <= 0.5, report
+    else:
+        assert np.mean(ang > 0.5) <= 0.001 and ang.max() <= 2.0, report
+
+
+def test_glsl_backend_refuses_what_it_does_not_do(tmp_path):
+    proc = ruga("bake", "--backend", "glsl", "--shader", "ruga_microstructure", "plane_uniaxial_compress",
+                "-o", f"height={tmp_path}/h.exr")
+    assert proc.returncode != 0 and "no genglsl implementation" in proc.stderr
+    proc = ruga("bake", "--backend", "glsl", "--shader", "ruga_wrinkles", "plane_uniaxial_compress",
+                "--udim", "auto", "-o", f"height={tmp_path}/h_<UDIM>.exr")
+    assert proc.returncode != 0 and "--udim is not supported" in proc.stderr
+    assert not list(tmp_path.iterdir()), "a refused bake left files behind"

@@ -42,6 +42,13 @@ CASES = [
     ("elbow", 160, ("--frame", "24")),
     ("elbow", 64, ("--frame", "24")),
     ("elbow", 160, ("--frame", "24", "--param", "fold_noise=gabor")),
+    # the micro-movement (OSL's perlin noise, ported to GLSL), and non-default inputs of every kind
+    ("plane_uniaxial_compress", 64, ("--param", "micro_movement=0.5", "--param", "frame_time=1.37",
+                                     "--param", "micro_speed=2")),
+    ("plane_nonconformal", 64, ("--param", "response_model=artist", "--param", "rho=0.0005", "--param", "omega=300",
+                                "--param", "seed=3", "--param", "impulses=6", "--param", "crest_length=2",
+                                "--param", "strain_measure=euler_almansi", "--param", "strain_model=paper",
+                                "--param", "filter_width=1.5", "--param", "crease=0.3")),
 ]
 
 
@@ -69,7 +76,7 @@ def _interior(mask: np.ndarray) -> np.ndarray:
     return np.all([m[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] for dy in (-1, 0, 1) for dx in (-1, 0, 1)], axis=0)
 
 
-@pytest.mark.parametrize("scene, res, extra", CASES, ids=[f"{s}-{r}" + ("-gabor" if "fold_noise=gabor" in e else "")
+@pytest.mark.parametrize("scene, res, extra", CASES, ids=[f"{s}-{r}" + ("-params" if e[2:] else "")
                                                            for s, r, e in CASES])
 def test_glsl_bake_matches_osl(tmp_path, scene, res, extra):
     osl = _bake(tmp_path, "osl", scene, res, extra)

@@ -3,8 +3,8 @@
 //
 // OSL's noise("perlin", point p, float t) returning a vector, in GLSL: the same lattice hash (Bob Jenkins' lookup3
 // inthash of the four cell coordinates, bjmix then bjfinal, as oslnoise.h's inthash), the same gradients (the
-// hash's three low bytes, one per component, each choosing an edge of the 4D hypercube), the quintic fade, the
-// 0.8344 scale of 4D Perlin noise and the unsigned range 0.5 (n + 1). The interpolation follows oslnoise.h's
+// hash's three low bytes, one per component, each choosing an edge of the 4D hypercube), the quintic fade and
+// the 0.8344 scale of 4D Perlin noise. "perlin" is OSL's signed noise (about [-1, 1]; "uperlin" is 0.5 (n + 1)). The interpolation follows oslnoise.h's
 // scalar path (trilerp in x, y, z, then w); OSL's SIMD path groups the same lerps differently, so the two agree
 // to rounding, not bit for bit.
 
@@ -68,7 +68,7 @@ vec3 ruga_osl_slice(ivec4 cell, vec4 f, vec4 fade, int w)
     return ruga_osl_lerp(z0, z1, fade.z);
 }
 
-// noise("perlin", p, t) as a vector, each component in [0, 1].
+// noise("perlin", p, t) as a vector, each component signed.
 vec3 ruga_osl_perlin(vec3 p, float t)
 {
     vec4 x = vec4(p, t);
@@ -77,7 +77,7 @@ vec3 ruga_osl_perlin(vec3 p, float t)
     vec4 f = x - fl;
     vec4 fade = f * f * f * (f * (f * 6.0 - 15.0) + 10.0);
     vec3 r = ruga_osl_lerp(ruga_osl_slice(cell, f, fade, 0), ruga_osl_slice(cell, f, fade, 1), fade.w);
-    return 0.5 * (0.8344 * r + vec3(1.0));
+    return 0.8344 * r;
 }
 
 #endif  // RUGA_GLSL_NOISE_H

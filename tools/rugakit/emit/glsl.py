@@ -87,6 +87,17 @@ def glsl_function(info: dict[str, Any], wrapper: Callable[[dict[str, Any]], str]
     return head + preprocess(wrapper(info), f"mx_{name}.glsl")
 
 
+def add_implementation(doc: Any, name: str, nodedef: str, target: str, extension: str) -> Any:
+    """<implementation name="IM_<name>_<target>" nodedef=... file="mx_<name>.<extension>" function="mx_<name>">,
+    the form of every Ruga implementation (genosl and genglsl alike)."""
+    im = doc.addImplementation(f"IM_{name}_{target}")
+    im.setAttribute("nodedef", nodedef)
+    im.setAttribute("file", f"mx_{name}.{extension}")
+    im.setAttribute("function", f"mx_{name}")
+    im.setAttribute("target", target)
+    return im
+
+
 def _internal_nodedef(doc: Any, nd: Any, name: str) -> Any:
     """ND_<name>_genglsl: ND_<name>'s inputs (with their values, enums and uniform flags), position, normal and
     bake_footprint, and its outputs."""
@@ -141,11 +152,7 @@ def build_glsl(mx: Any, defs: Any, shaders: list[dict[str, Any]], lib: str,
             continue
         nd = defs.getNodeDef(f"ND_{name}")
         _internal_nodedef(impls, nd, name)
-        im = impls.addImplementation(f"IM_{name}_genglsl")
-        im.setAttribute("nodedef", f"ND_{name}_genglsl")
-        im.setAttribute("file", f"mx_{name}.glsl")
-        im.setAttribute("function", f"mx_{name}")
-        im.setAttribute("target", "genglsl")
+        add_implementation(impls, name, f"ND_{name}_genglsl", "genglsl", "glsl")
         _nodegraph(impls, nd, name)
         files[os.path.join(gen, f"mx_{name}.glsl")] = glsl_function(info, wrapper)
     if files:

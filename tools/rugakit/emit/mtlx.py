@@ -61,7 +61,7 @@ from ..io.atomic import atomic_output
 from ..site.bpyenv import ensure_bpy_site
 from ..site.errors import RugaError
 from ..site.paths import INCLUDE_DIR, REPO_ROOT, RUGA_COMMAND, available_shaders, build_dir
-from .glsl import build_glsl, check_glsl
+from .glsl import add_implementation, build_glsl, check_glsl
 
 LIBRARY = "ruga"
 #: OSL type -> MaterialX type
@@ -281,11 +281,7 @@ def build_library(data: dict[str, Any], out_dir: str) -> list[str]:
                 elif p.get("default_known", True) and _value_string(mt, p["default"]) is not None:
                     port.setValueString(_value_string(mt, p["default"]))
             _set_ui(port, p, mt)
-        im = impls.addImplementation(f"IM_{name}_genosl")
-        im.setAttribute("nodedef", f"ND_{name}")
-        im.setAttribute("file", f"mx_{name}.osl")
-        im.setAttribute("function", f"mx_{name}")
-        im.setAttribute("target", "genosl")
+        add_implementation(impls, name, f"ND_{name}", "genosl", "osl")
 
     files[os.path.join(lib, "ruga_defs.mtlx")] = defs
     files[os.path.join(gen, "ruga_genosl_impl.mtlx")] = impls

@@ -1,0 +1,38 @@
+# SPDX-License-Identifier: BSD-3-Clause
+# Copyright Contributors to the Ruga Project.
+"""emit.glsl's preprocessing of OSL text into GLSL (cpp with ruga/glsl/prelude.h): the prelude's mappings, the
+string literals that become 0, and the ones it refuses."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from rugakit.emit.glsl import preprocess
+from rugakit.site.errors import RugaError
+
+pytestmark = pytest.mark.skipif(shutil.which("cpp") is None, reason="no C preprocessor (Debian package cpp)")
+
+
+def test_osl_types_and_builtins_map_onto_glsl():
+    code = preprocess('#include "ruga/core/hash.h"\n'
+                      "void f(point p, output vector v, output float d) { v = Dx(p); d = fabs(atan2(p[1], p[0])); }\n",
+                      "probe")
+    assert "void f(vec3 p, inout vec3 v, inout float d)" in code
+    assert "dFdx(p)" in code and "abs(atan(p[1], p[0]))" in code
+    assert "int ruga_hash(int x)" in code  # the headers come in expanded
+    assert "#include" not in code and "#define" not in code
+
+
+def test_strings_passed_along_become_zero_and_enums_their_index():
+    code = preprocess('#include "ruga/host/setup.h"\n'
+                      'int g(string mode) { warning("%s: dropped", "shader"); '
+                      'return ruga_enum("shader", "mode", mode, "a", "b", "", "", ""); }\n', "probe")
+    assert '"' not in code
+    assert "int g(int mode) { ; return (mode); }" in code
+
+
+def test_a_compared_string_is_refused():
+    with pytest.raises(RugaError, match="string literal is compared"):
+        preprocess('int h(string s) { return s == "x"; }\n', "probe")

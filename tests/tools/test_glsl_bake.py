@@ -14,17 +14,27 @@ OSL pattern. Per output, over the pixels both backends cover:
   stays within 0.5 degree everywhere: the elbow is baked with it too);
 - the covered pixels agree but for a few on the charts' edges.
 
-Every reference is an OSL bake of the same command; nothing here is a stored GLSL output. Skipped, saying why,
+And the public node's genglsl nodegraph, rendered through a camera as a real-time viewer would (screen
+derivatives), gives the compressed plane the OSL bake's strain. Every reference is an OSL bake of the same
+command; nothing here is a stored GLSL output. Skipped, saying why,
 where no OpenGL can be had (tools/install-gl-deps installs Xvfb and Mesa).
 """
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
-from clihelp import ruga
+from clihelp import REPO, ruga
 from rugakit.io.exr import read_exr
+from rugakit.io.usdmesh import read_stage
+from rugakit.render.glslbake import corner_arrays, library_dir
+from rugakit.render.harness import Session
 from rugakit.site.display import ruga_gl_missing
 
 GL_MISSING = ruga_gl_missing()
@@ -120,3 +130,23 @@ def test_glsl_backend_refuses_what_it_does_not_do(tmp_path):
                 "--udim", "auto", "-o", f"height={tmp_path}/h_<UDIM>.exr")
     assert proc.returncode != 0 and "--udim is not supported" in proc.stderr
     assert not list(tmp_path.iterdir()), "a refused bake left files behind"
+
+
+def test_realtime_node_through_a_camera(tmp_path):
+    """The public node's genglsl nodegraph in a camera render (screen derivatives, MaterialX's position and normal
+    nodes): the compressed plane's strain is the OSL bake's, and it folds."""
+    session = Session(threads=1)
+    session.load_stage(read_stage(os.path.join(REPO, "scenes", "plane_uniaxial_compress.usda")))
+    np.savez(tmp_path / "mesh.npz", **corner_arrays(session))
+    env = dict(os.environ, PYTHONPATH=os.path.join(REPO, "tools"))
+    proc = subprocess.run([sys.executable, os.path.join(REPO, "tests", "tools", "data", "glsl_camera_probe.py"),
+                           library_dir(), str(tmp_path / "mesh.npz"), str(tmp_path / "out.json")],
+                          capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    got = {k: np.asarray(v) for k, v in json.loads((tmp_path / "out.json").read_text()).items()}
+    assert len(got["compression"]) > 1000  # the plane fills most of the view
+    osl = _bake(tmp_path, "osl", "plane_uniaxial_compress", 32, ())
+    want = float(np.median(osl["compression"][..., 0]))
+    assert np.abs(got["compression"] - want).max() <= 1e-4 * max(want, 1.0), (want, got["compression"].min(),
+                                                                               got["compression"].max())
+    assert got["height"].std() > 0.5 * osl["height"][..., 0].std()

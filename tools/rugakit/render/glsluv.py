@@ -46,19 +46,23 @@ CHANNELS = {"float": 1, "integer": 1, "vector3": 3, "color3": 3}
 BLENDER_BAKE_OFFSET = (0.001, 0.002)
 
 
-def write_gltf(path: str, uv: np.ndarray, p: np.ndarray, n: np.ndarray, rest: np.ndarray,
-               res: tuple[int, int]) -> None:
-    """One glTF 2.0 file (buffer inline) of unshared triangle corners, the streams packed as the module doc
-    says; the layout is shifted by BLENDER_BAKE_OFFSET so that each pixel centre of a ``res`` image samples the
-    UVs Blender's bake samples."""
-    count = len(uv)
+def bake_streams(uv: np.ndarray, p: np.ndarray, n: np.ndarray, rest: np.ndarray,
+                 res: tuple[int, int]) -> dict[str, np.ndarray]:
+    """The glTF streams of a bake (module doc) for unshared triangle corners; the layout is shifted by
+    BLENDER_BAKE_OFFSET so that each pixel centre of a ``res`` image samples the UVs Blender's bake samples."""
     du, dv = BLENDER_BAKE_OFFSET[0] / res[0], BLENDER_BAKE_OFFSET[1] / res[1]
-    streams = {
+    return {
         "POSITION": np.column_stack([2.0 * (uv[:, 0] - du) - 1.0, 2.0 * (uv[:, 1] - dv) - 1.0, rest[:, 1]]),
         "TEXCOORD_0": np.column_stack([uv[:, 0], uv[:, 1], rest[:, 2]]),
         "COLOR_0": np.column_stack([p, rest[:, 0]]),
         "NORMAL": n,
     }
+
+
+def write_gltf(path: str, streams: dict[str, np.ndarray]) -> None:
+    """One glTF 2.0 file (buffer inline) of one triangle list: each row of the streams (glTF attribute name ->
+    (n, 2..4) array) one vertex, every three vertices a triangle."""
+    count = len(next(iter(streams.values())))
     blob, views, accessors, attributes = b"", [], [], {}
     for i, (name, data) in enumerate(streams.items()):
         raw = np.ascontiguousarray(data, dtype=np.float32)
@@ -192,7 +196,7 @@ def run_job(job_path: str) -> None:
         job = json.load(fh)
     mesh = np.load(job["mesh"])
     gltf = os.path.join(os.path.dirname(job_path), "mesh.gltf")
-    write_gltf(gltf, mesh["uv"], mesh["p"], mesh["n"], mesh["rest"], tuple(job["res"]))
+    write_gltf(gltf, bake_streams(mesh["uv"], mesh["p"], mesh["n"], mesh["rest"], tuple(job["res"])))
     with ruga_display():
         baker = UvBaker(job, gltf)
         baked = {name: baker.bake(name) for name in job["outputs"]}

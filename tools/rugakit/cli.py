@@ -34,7 +34,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "regress": ("evaluate.regress", "run folders of render specs against reference images (idiff thresholds, JUnit XML, HTML)"),
     "bench": ("show.bench", "cost per shading sample against the alternatives, bump vs displacement, harness cost"),
     "lint": ("emit.lint", "check compiled shaders against the RenderMan OSL pattern rules"),
-    "mtlx": ("emit.mtlx", "write MaterialX nodedefs with genosl implementations (--check: validate, generate, compile)"),
+    "mtlx": ("emit.mtlx", "write MaterialX nodedefs with genosl (and, for ruga_wrinkles, genglsl) implementations (--check: validate, generate, compile)"),
     "usdshade": ("emit.usdshade", "write the UsdShade materials in scenes/materials (--check: usdchecker rules)"),
     "addon": ("emit.addon", "build the Blender add-on zip build/ruga_blender.zip"),
     "microsheet": ("show.microsheet", "contact sheets of ruga_microstructure per preset over cell density, distortion and sigma_t"),

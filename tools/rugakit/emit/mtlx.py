@@ -9,6 +9,7 @@ Writes a MaterialX data library (default ``build/materialx/``)::
                                         one <output> per shader output with its default (and defaultinput)
     ruga/genosl/ruga_genosl_impl.mtlx   <implementation target="genosl" file=... function=...> per nodedef
     ruga/genosl/mx_<shader>.osl         the OSL function each implementation calls
+    ruga/genglsl/...                    GLSL implementations from the same headers (rugakit.emit.glsl)
 
 MaterialX genosl implementations are OSL *functions* (inputs, then outputs as ``output`` arguments), thin
 wrappers over shared functions as MaterialX's own are (``mx_fractal3d_float.osl`` over ``mx_funcs.h``). Each
@@ -434,7 +435,8 @@ def check_library(out_dir: str, data: dict[str, Any], keep: str | None = None) -
 
 
 def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    p.description = "Write MaterialX nodedefs with genosl implementations for the compiled shaders (and check them)."
+    p.description = ("Write MaterialX nodedefs with genosl implementations for the compiled shaders, genglsl for "
+                     "those whose headers compile as GLSL (and check them).")
     p.add_argument("shaders", nargs="*", help="shader names or .oso paths (default: every shader built)")
     p.add_argument("--out", default=None, help="output folder (default: <build>/materialx)")
     p.add_argument("--check", action="store_true",

@@ -2,7 +2,8 @@
 # Copyright Contributors to the Ruga Project.
 """``ruga bake``: evaluate a compiled shader over the UV space of a USD scene into 32-bit float EXRs.
 
-Pixel (column c, row r, row 0 at the top of the file) holds the shader at st = ((c+0.5)/W, 1 - (r+0.5)/H).
+Pixel (column c, row r, row 0 at the top of the file) holds the shader at st = ((c+0.5)/W, 1 - (r+0.5)/H)
+(Blender's bake samples 0.001 and 0.002 pixels past that centre; ``--backend glsl`` samples the same point).
 With ``--udim`` each UDIM tile (1001 + u + 10 v) is baked into its own file, the ``<UDIM>`` token of the
 output name replaced by the tile number, pixel (c, r) of tile (u, v) at st = (u + (c+0.5)/W, v + 1 - (r+0.5)/H).
 A float output is one channel ``Y``; a color/vector/point/normal output is ``R``,``G``,``B``. Pixels no UV

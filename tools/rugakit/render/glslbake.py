@@ -9,7 +9,7 @@ rest position (object space times the object's mean scale, the OSL binding's ana
 own (``rugakit.render.glsluv``, the PyPI MaterialX wheel) draws every output over UV space; this one writes the
 EXRs, with the OSL backend's metadata and ``ruga:backend = glsl``.
 
-Not covered yet (refused, saying so): --frames, --udim and --scheduler, the coverage output, and per-vertex
+Refused, saying so: --frames, --udim, --scheduler and --png, the coverage output, and per-vertex
 primvars bound to inputs (region masks, the per-vertex strain).
 """
 
@@ -110,7 +110,7 @@ def bake_glsl(job: dict[str, Any], frame: float | None, meta: Any) -> list[str]:
     session.load_stage(read_stage(job["scene"], frame_), subdivision, levels, bind, rest_attribute)
     if session.primvars:
         raise RugaError(f"--backend glsl: the meshes bind per-vertex primvars ({', '.join(session.primvars)}), "
-                        "which the GLSL bake does not carry yet")
+                        "which the GLSL bake does not carry (its mesh streams hold P, N, Pref and st)")
     corners = corner_arrays(session)
     params = {k: (list(v) if isinstance(v, tuple) else v) for k, v in job["params"].items()}
     baked = draw(corners, job["iface"].name, params, [name for name, _ in job["outputs"]], job["res"])

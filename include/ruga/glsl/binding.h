@@ -3,8 +3,9 @@
 //
 // The GLSL host's binding (host/binding.h includes it in place of the attribute lookups): GLSL has no
 // getattribute, so the rest pose and the UV map reach the shader only as node inputs bound to MaterialX
-// geomprops (Pref to a geompropvalue of the rest primvar, st to UV0), and P arrives in object space (the
-// implementation's position input), so there is no object transform to fetch.
+// geomprops (Pref to a geompropvalue of the rest primvar, st to UV0), and P arrives in the space the strain is
+// measured in (the implementation's position input: object space, or a rigid motion of it), so there is no object
+// transform to fetch.
 
 #ifndef RUGA_GLSL_BINDING_H
 #define RUGA_GLSL_BINDING_H

@@ -2,11 +2,11 @@
 // Copyright Contributors to the Ruga Project.
 //
 // OSL's noise("perlin", point p, float t) returning a vector, in GLSL: the same lattice hash (Bob Jenkins' lookup3
-// inthash of the four cell coordinates, bjmix then bjfinal, as oslnoise.h's inthash), the same gradients (the
-// hash's three low bytes, one per component, each choosing an edge of the 4D hypercube), the quintic fade and
-// the 0.8344 scale of 4D Perlin noise. "perlin" is OSL's signed noise (about [-1, 1]; "uperlin" is 0.5 (n + 1)). The interpolation follows oslnoise.h's
-// scalar path (trilerp in x, y, z, then w); OSL's SIMD path groups the same lerps differently, so the two agree
-// to rounding, not bit for bit.
+// inthash of the four cell coordinates, bjmix then bjfinal, as oslnoise.h's inthash), the same gradients (the hash's
+// three low bytes, one per component, each choosing an edge of the 4D hypercube), the quintic fade and the 0.8344
+// scale of 4D Perlin noise. "perlin" is OSL's signed noise (about [-1, 1]; "uperlin" is 0.5 (n + 1)). The
+// interpolation follows oslnoise.h's scalar path (trilerp in x, y, z, then w); OSL's SIMD path groups the same lerps
+// differently, so the two agree to rounding, not bit for bit.
 
 #ifndef RUGA_GLSL_NOISE_H
 #define RUGA_GLSL_NOISE_H

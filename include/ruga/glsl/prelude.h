@@ -2,13 +2,13 @@
 // Copyright Contributors to the Ruga Project.
 //
 // OSL's language mapped onto GLSL 4.00 (the version MaterialX's genglsl emits), so that the OSL headers under
-// include/ruga compile as GLSL unchanged where a construct maps: tools/rugakit/emit/glsl.py runs them through a
-// C preprocessor with this file included first and RUGA_GLSL defined. The types: point, vector, normal and
-// color are vec3, vector2 (MaterialX's) vec2, matrix mat4, and a string parameter is the int MaterialX's GLSL generator makes of an enum
-// (its index among the options); output parameters are inout (OSL's may be read before they are written). The
-// builtins: Dx/Dy are dFdx/dFdy (or a footprint's combination of them), fabs abs, atan2 the two-argument atan, fmod C's truncated remainder (GLSL's mod
-// floors), isfinite from isinf and isnan; warnings and errors, which need strings, are dropped. P and N are globals
-// the implementation sets from its inputs before it calls a body.
+// include/ruga compile as GLSL unchanged where a construct maps: tools/rugakit/emit/glsl.py runs them through a C
+// preprocessor with this file included first and RUGA_GLSL defined. The types: point, vector, normal and color are
+// vec3, vector2 (MaterialX's) vec2, matrix mat4, and a string parameter is the int MaterialX's GLSL generator makes
+// of an enum (its index among the options); output parameters are inout (OSL's may be read before they are written).
+// The builtins: Dx/Dy are dFdx/dFdy (or a footprint's combination of them), fabs abs, atan2 the two-argument atan,
+// fmod C's truncated remainder (GLSL's mod floors), isfinite from isinf and isnan; warnings and errors, which need
+// strings, are dropped. P and N are globals the implementation sets from its inputs before it calls a body.
 
 #ifndef RUGA_GLSL_PRELUDE_H
 #define RUGA_GLSL_PRELUDE_H
@@ -101,8 +101,8 @@ vec3 fmod(vec3 a, float b) { return a - b * trunc(a / b); }
 #include "ruga/glsl/noise.h"
 #define noise(kind, p, t) ruga_osl_perlin(p, t)
 
-// The shading point and its normal, in object space: set by the implementation from its position and normal
-// inputs before it calls a body.
+// The shading point and its normal: set by the implementation from its position and normal inputs before it
+// calls a body (object space from the genglsl nodegraph; ruga bake --backend glsl passes world space, as OSL's P).
 vec3 P;
 vec3 N;
 

@@ -10,19 +10,19 @@ Written beside genosl (``<out>/ruga/genglsl/``)::
                              and that nodedef's <implementation target="genglsl" file=... function=...>
     mx_<name>.glsl           the function, self-contained GLSL 4.00 (no #include)
 
-The source is the genosl wrapper (``mtlx.function_source(info, glsl=True)``, passed in as ``wrapper``: OSL text over the body's
-``<NAME>_SHADE()`` macro) run through the C preprocessor (``cpp -P``) with ``ruga/glsl/prelude.h`` included first
-and ``RUGA_GLSL`` defined: the prelude maps OSL's types and builtins onto GLSL, so the headers in include/ruga are
-the one source of both languages. The string literals that survive are the shader names the bodies pass along
-for their warnings (dropped in GLSL); they become 0, the int a string parameter is in GLSL (MaterialX's
-generator turns an enum string into its index). A string literal in a comparison would lose its meaning that
-way, and is refused.
+The source is the genosl wrapper (``mtlx.function_source(info, glsl=True)``, passed in as ``wrapper``: OSL text over
+the body's ``<NAME>_SHADE()`` macro) run through the C preprocessor (``cpp -P``) with ``ruga/glsl/prelude.h``
+included first and ``RUGA_GLSL`` defined: the prelude maps OSL's types and builtins onto GLSL, so the headers in
+include/ruga are the one source of both languages. The string literals that survive are the shader names the bodies
+pass along for their warnings (dropped in GLSL); they become 0, the int a string parameter is in GLSL (MaterialX's
+generator turns an enum string into its index). A string literal in a comparison would lose its meaning that way,
+and is refused.
 
 Why a nodegraph: GLSL has no P and N; MaterialX hands a GLSL function only its arguments. ND_<name> keeps the
-shader's interface, and its genglsl nodegraph feeds the internal node, whose nodedef adds ``position``,
-``normal`` and ``bake_footprint`` after ND_<name>'s inputs (this one left 0 by the nodegraph: screen derivatives), from MaterialX's standard position and normal nodes in object space (the
-space the OSL binding compares P and the rest pose in). The internal node's inputs all pass through from the
-graph's interface (``interfacename``).
+shader's interface, and its genglsl nodegraph feeds the internal node, whose nodedef adds ``position``, ``normal``
+and ``bake_footprint`` after ND_<name>'s inputs (this one left 0 by the nodegraph: screen derivatives), from
+MaterialX's standard position and normal nodes in object space (the space the OSL binding compares P and the rest
+pose in). The internal node's inputs all pass through from the graph's interface (``interfacename``).
 """
 
 from __future__ import annotations

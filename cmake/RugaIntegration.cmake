@@ -32,8 +32,13 @@ add_dependencies(addon shaders)
 set(RUGA_MTLX_DIR "${CMAKE_BINARY_DIR}/materialx")
 set(RUGA_MTLX_OUTPUTS "${RUGA_MTLX_DIR}/ruga/ruga_defs.mtlx" "${RUGA_MTLX_DIR}/ruga/genosl/ruga_genosl_impl.mtlx")
 # the shaders with a genglsl implementation too (tools/rugakit/emit/glsl.py GLSL_SHADERS): its function file
-# expands the headers, so it depends on all of them
-set(RUGA_GLSL_SHADERS ruga_wrinkles)
+# expands the headers with the C preprocessor (without one, ruga mtlx writes genosl alone and says so), so it
+# depends on all of them
+find_program(RUGA_CPP cpp)
+set(RUGA_GLSL_SHADERS "")
+if(RUGA_CPP)
+    set(RUGA_GLSL_SHADERS ruga_wrinkles)
+endif()
 file(GLOB_RECURSE _ruga_headers CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/include/ruga/*.h")
 foreach(_oso IN LISTS RUGA_SHADER_OBJECTS)
     get_filename_component(_n "${_oso}" NAME_WE)
@@ -43,7 +48,9 @@ foreach(_oso IN LISTS RUGA_SHADER_OBJECTS)
         set(_ruga_glsl_impl "${RUGA_MTLX_DIR}/ruga/genglsl/ruga_genglsl_impl.mtlx")
     endif()
 endforeach()
-list(APPEND RUGA_MTLX_OUTPUTS ${_ruga_glsl_impl})
+if(DEFINED _ruga_glsl_impl)
+    list(APPEND RUGA_MTLX_OUTPUTS ${_ruga_glsl_impl})
+endif()
 add_custom_command(
     OUTPUT ${RUGA_MTLX_OUTPUTS}
     COMMAND ${_ruga_py_env} -m rugakit.emit.mtlx --out "${RUGA_MTLX_DIR}" ${RUGA_SHADER_OBJECTS}

@@ -31,6 +31,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 from typing import Any, Callable
 
 from ..site.display import ruga_display, ruga_gl_missing
@@ -146,6 +147,10 @@ def build_glsl(mx: Any, defs: Any, shaders: list[dict[str, Any]], lib: str,
     gen = os.path.join(lib, "genglsl")
     impls = mx.createDocument()
     files: dict[str, Any] = {}
+    if shutil.which("cpp") is None:
+        print("ruga mtlx: note: no C preprocessor 'cpp' (Debian package cpp): the genglsl implementations are not "
+              "written", file=sys.stderr)
+        return files
     for info in shaders:
         name = info["name"]
         if name not in GLSL_SHADERS:
@@ -187,6 +192,8 @@ def check_glsl(lib: str, names: list[str]) -> list[str]:
     if not glsl_names:
         return []
     impl = os.path.join(lib, "genglsl", "ruga_genglsl_impl.mtlx")
+    if not os.path.isfile(impl):
+        return [f"skipped: compiling the genglsl shaders (no {impl}: no C preprocessor wrote it)"]
     missing = ruga_gl_missing()
     report = []
     if missing:

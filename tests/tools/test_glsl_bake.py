@@ -38,7 +38,9 @@ from rugakit.render.harness import Session
 from rugakit.site.display import ruga_gl_missing
 
 GL_MISSING = ruga_gl_missing()
-pytestmark = pytest.mark.skipif(GL_MISSING is not None, reason=f"no OpenGL here: {GL_MISSING}")
+if GL_MISSING is None and not os.path.isfile(os.path.join(library_dir(), "genglsl", "mx_ruga_wrinkles.glsl")):
+    GL_MISSING = "no genglsl library in the build (no C preprocessor: tools/install-gl-deps installs cpp)"
+pytestmark = pytest.mark.skipif(GL_MISSING is not None, reason=f"no GLSL path here: {GL_MISSING}")
 OUTPUTS = ("height", "wrinkle_amount", "compression", "compression_dir", "bump_normal")
 #: (scene, resolution, extra arguments): the planes at a working resolution, the uniaxial plane and the elbow
 #: also low (the filtered regime), the elbow bent 120 degrees at frame 24 (Catmull-Clark, 2 levels)

@@ -35,12 +35,17 @@ LEATHERS = {n: os.path.join(DATA, f) for n, f in zip(("leather_tl", "leather_br"
 RECORD = os.path.join(DATA, "fit", "skin_fit.json")
 REFIT = os.path.join(DATA, "fit", "skin_refit.json")
 #: The pattern skin_fit.json's fits searched in (the shader's structure then): the difference measure, isotropic
-#: cells, one furrow width for every octave, pores inside the plateaus. Its fits and folds are scored in it.
-ORIGINAL = {"furrow_measure": "difference", "cell_anisotropy": 1, "cell_width_gain": 1, "pore_placement": "plateaus"}
+#: cells, one furrow width for every octave, pores inside the plateaus, finer octaves drawn as the first. Its fits
+#: and folds are scored in it.
+ORIGINAL = {"furrow_measure": "difference", "cell_anisotropy": 1, "cell_width_gain": 1, "pore_placement": "plateaus",
+            "fine_furrows": "cells"}
 RES = 256  # bakes of 256 px (31 mm) at the scans' 0.12 mm texel, as the fits baked them
 CROP = 192  # the control group's crops, as the fits chose them (half the smallest exemplar's side)
 HELD_OUT_SEEDS = [5, 6, 7]  # the fits baked seeds 0 and 1; each loss here is the mean over these three
-STRAIN_RESPONSE = ("strain_response", "furrow_strain_gain")  # read only under strain
+#: Not the refit's: the strain response (read only under strain), the furrows' shape (the fit searched the V alone)
+#: and the finer octaves' edges (chosen after the fit, for the cost: docs/performance.md; test_refit_keeps_every_region
+#: scores the shipped preset with them)
+NOT_FITTED = ("strain_response", "furrow_strain_gain", "furrow_shape", "fine_furrows")
 BASELINES = ("fbm", "voronoi_f1", "gabor_iso")
 #: How the skin scans were recorded (control.SCAN_CAPTURE, data/README.md: 8-bit JPEG, quality about 90): every
 #: synthetic height, preset and baseline alike, is recorded so before it meets them. The leather maps are 8-bit
@@ -223,10 +228,11 @@ def test_original_fit_is_the_committed_fit():
 def test_shipped_skin_preset_is_the_committed_refit():
     """presets.json's skin microstructure is skin_refit.json's: the refit's parameters over its start (the original
     fit in the new structure) and the choices it records; the strain response is not the fit's (the fit scores the
-    rest pose, where the response changes nothing)."""
+    rest pose, where the response changes nothing), nor are the furrows' shape and the finer octaves' edges
+    (NOT_FITTED)."""
     with open(REFIT, encoding="utf-8") as fh:
         refit = json.load(fh)
-    shipped = {k: v for k, v in load_presets()["skin"]["ruga_microstructure"].items() if k not in STRAIN_RESPONSE}
+    shipped = {k: v for k, v in load_presets()["skin"]["ruga_microstructure"].items() if k not in NOT_FITTED}
     assert shipped == refit["shipped"]
     with open(os.path.join(DATA, "fit", "skin_refit_start.json"), encoding="utf-8") as fh:
         start = json.load(fh)["ruga_microstructure"]

@@ -14,7 +14,10 @@
 //  - s is antialiased (include/ruga/filter/aastep.h) and, once the footprint spans cells, faded to the
 //    pattern's known mean (include/ruga/noise/worley.h); S1 is filtered through the Gabor filter gain.
 //  - Multifractal: octaves of the cell pattern at lacunarity^k the density, combined as a multiplicative
-//    cascade C = prod_k (1 - gain^k (1 - cells_k)): finer, shallower furrows cut into the plateaus.
+//    cascade C = prod_k (1 - gain^k (1 - cells_k)): finer, shallower furrows cut into the plateaus. By default
+//    (fine_furrows edges) the finer octaves are skin's secondary furrows, which subdivide the primary lines'
+//    polygons into plateaus: the cells' edges alone, cells_k = d1d0 (a search for f0 and f1 only, about half an
+//    octave's cost); fine_furrows cells draws them as the first.
 //  - The domain is distorted by a vector fBm; pores are pits within pore_radius of octave 0's feature points
 //    (inside the plateaus), or where f2 - f0 < pore_radius (at the junctions, where three cells meet).
 //  - height = base_height + micro_height, micro_height = A (eta - 1) - pore_depth pore: plateaus at 0,
@@ -54,12 +57,14 @@ struct ruga_microstructure_cell_inputs {
     float exponent;
     float sigma_t;
     float furrow_profile;
+    string furrow_shape;
     string furrow_measure;
     float cell_anisotropy;
     int cell_octaves;
     float cell_lacunarity;
     float cell_gain;
     float cell_width_gain;
+    string fine_furrows;
     int seed;
 };
 
@@ -95,6 +100,9 @@ struct ruga_microstructure_pore_inputs {
 struct ruga_microstructure_response_inputs {
     int strain_response;
     float furrow_strain_gain;
+    float stretch;       // the linked strain (page Strain.Linked): a ruga_wrinkles layer's analysis
+    float compression;
+    vector stretch_dir;
 };
 
 // The relief: its depth, what the wrinkles below hand it, and a baked height (pages Layering, Layering.Baked).
@@ -128,6 +136,115 @@ struct ruga_microstructure_outputs {
     ruga_binding_outputs binding;
 };
 
+// What every octave of the cascade shares: the warped domain point (cells) and its screen derivatives, the
+// footprint in cells, the codes of the metric, measure and pore placement, and the first octave's anisotropy and
+// pores (ruga_microstructure_shade).
+struct ruga_micro_octave_setup {
+    point q;
+    vector dqx;
+    vector dqy;
+    float footprint;
+    float fw;
+    int dims;
+    int metric;
+    int measure;
+    int shape;
+    int junctions;
+    float lacunarity;
+    float width_gain;
+    float profile;
+    float kappa_ref;
+    float rc;
+    float soft_pore;
+    int pores;  // 1 when the pores have a depth
+    float shrink;
+    vector adir;
+    int fine_edges;  // 1: the octaves past the first draw their cells' edges alone (fine_furrows edges)
+};
+
+// The cascade's running state: the product C of the octaves' masks and the pores (with their analytic screen
+// derivatives), the next octave's scale, depth and furrow width, the unresolved slope variance, and the furrows'
+// weighted depth factors (for D_eff - 1, furrows.h).
+struct ruga_micro_cascade {
+    float C;
+    vector dC;
+    float pore;
+    vector dpore;
+    float scale;
+    float depth;
+    float sig_k;
+    float soft_k;
+    float unresolved;    // sum over octaves of (depth * scale)^2 x the share of their slopes the pixel loses
+    float plateau_mean;  // the last octave's, shared while the widths are (-1: none yet)
+    float wdepth;
+    float wsum;
+};
+
+// Octave k of Eq. 6's cascade at cs.scale the density, multiplied into cs.C. It fades to its mean plateau share
+// once the footprint spans its cells (ruga_worley_plateau_mean), and is not evaluated at all when fully faded. Its
+// furrows are sigma_t x cell_width_gain^k wide in its own cells.
+void ruga_micro_octave(int k, ruga_micro_octave_setup os, ruga_microstructure_cell_inputs cl,
+                       ruga_furrow_strain fs, output ruga_micro_cascade cs)
+{
+    int seed_k = ruga_hash(cl.seed, k);
+    int edges = int(k > 0 && os.fine_edges != 0);  // the cells' edges alone (Finer Octaves)
+    float fade = os.fw > 0.0 ? ruga_fade_to_mean(os.footprint * cs.scale, 1.0, RUGA_MICRO_FADE_LO, RUGA_MICRO_FADE_HI)
+                             : 0.0;
+    float local = 1.0, f0 = 1e30, wd = 0.0, ws = 0.0;
+    vector dlocal = vector(0), df0 = vector(0);
+    if (fade < 1.0) {
+        point qk = os.q * cs.scale;
+        vector dxk = os.dqx * cs.scale, dyk = os.dqy * cs.scale;
+        ruga_furrow_strain fsk = fs;
+        if (k == 0 && os.shrink > 0.0) {
+            qk -= os.shrink * dot(vector(qk), os.adir) * os.adir;
+            dxk -= os.shrink * dot(dxk, os.adir) * os.adir;
+            dyk -= os.shrink * dot(dyk, os.adir) * os.adir;
+            fsk.a1 -= os.shrink * dot(fsk.a1, os.adir) * os.adir;
+            fsk.a2 -= os.shrink * dot(fsk.a2, os.adir) * os.adir;
+        }
+        local = ruga_micro_cells(qk, dxk, dyk, os.dims, cl.jitter, os.metric, cl.exponent, seed_k, cs.sig_k,
+                                 cs.soft_k, os.shape, os.fw, os.measure, edges, k == 0 && os.junctions, fsk,
+                                 dlocal, f0, df0, wd, ws);
+        float wk = cs.depth * (1.0 - fade);
+        cs.wdepth += wk * wd;
+        cs.wsum += wk * ws;
+    }
+    if (fade > 0.0 && (cs.plateau_mean < 0.0 || os.width_gain != 1.0 || k == 1)) {  // shared while widths and kinds are
+        if (edges)
+            cs.plateau_mean = ruga_micro_edge_mean(cs.sig_k, cl.jitter, os.metric, cl.exponent, os.dims, os.measure);
+        else
+            cs.plateau_mean = ruga_worley_plateau_mean(os.measure == RUGA_FURROW_DISTANCE ?
+                                                       ruga_micro_distance_threshold(cs.sig_k, cl.jitter, os.dims)
+                                                       : cs.sig_k, cl.jitter, os.metric, cl.exponent, os.dims);
+    }
+    float mean = fade > 0.0 ? cs.plateau_mean : 1.0;
+    if (fs.on)  // the faded share of the deficit answers to no strain (its mean is kept: furrows.h)
+        cs.wsum += cs.depth * fade * (1.0 - mean);
+    float c = mix(local, mean, fade);
+    float factor = 1.0 - cs.depth * (1.0 - c);
+    cs.dC = cs.dC * factor + (cs.C * cs.depth * (1.0 - fade)) * dlocal;  // product rule; fade is footprint-only
+    cs.C *= factor;
+    cs.unresolved += (cs.depth * cs.scale) * (cs.depth * cs.scale) * (1.0 - (1.0 - fade) * (1.0 - fade))
+                   * (os.kappa_ref / max(cs.sig_k, 0.01));
+    if (k == 0 && os.rc > 0.0 && os.pores) {
+        float local_pore = 0.0, slope = 0.0;
+        if (fade < 1.0)
+            local_pore = 1.0 - ruga_aastep_folded(os.rc, f0, os.fw * length(df0), os.soft_pore, os.shape, slope);
+        float mean_pore = 0.0;
+        if (fade > 0.0)
+            mean_pore = os.junctions ? ruga_micro_junction_share(os.rc, os.soft_pore, os.shape, cl.jitter, os.dims)
+                                     : ruga_micro_pore_share(os.rc, os.soft_pore, os.shape, os.metric,
+                                                             cl.exponent, os.dims);
+        cs.pore = mix(local_pore, mean_pore, fade);
+        cs.dpore = (-(1.0 - fade) * slope) * df0;
+    }
+    cs.scale *= os.lacunarity;
+    cs.depth *= clamp(cl.cell_gain, 0.0, 1.0);
+    cs.sig_k *= os.width_gain;
+    cs.soft_k = 2.0 * cs.sig_k * os.profile;
+}
+
 void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_microstructure_outputs out)
 {
     ruga_microstructure_cell_inputs cl = in.cells;
@@ -139,6 +256,7 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
                               "chebyshev", "minkowski");  // RUGA_METRIC_*
     int measure = ruga_enum("ruga_microstructure", "furrow_measure", cl.furrow_measure, "difference", "distance", "",
                             "", "");  // RUGA_FURROW_*
+    int shape = ruga_enum("ruga_microstructure", "furrow_shape", cl.furrow_shape, "V", "U", "", "", "");  // RUGA_RAMP_*
     int junctions = ruga_enum("ruga_microstructure", "pore_placement", po.pore_placement, "plateaus", "junctions", "",
                               "", "");
     int uv_space = ruga_noise_space("ruga_microstructure", in.space.noise_space);
@@ -153,12 +271,23 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
     float fw = max(in.filter_width, 0.0);
 
     // The strain response (furrows.h): the deformation analysis of ruga_wrinkles (strain.h; the host's
-    // per-vertex tensor when bound), read only when the response is on and a rest pose was found.
+    // per-vertex tensor when bound), read only when the response is on and a rest pose was found; or, linked, a
+    // ruga_wrinkles layer's own, which the network hands over instead of this layer repeating it.
+    vector dPref_ds, dPref_dt;  // the rest Jacobian: the contrast's direction, the b2r pullback, the linked strain
+    int have_rest = ruga_jacobian(rest, uvp, dPref_ds, dPref_dt);
     ruga_furrow_strain fs = ruga_furrow_none();
-    if (in.response.strain_response && bind.rest_source != RUGA_REST_NONE) {
-        int vertex;
-        ruga_deformation d = ruga_shader_strain("ruga_microstructure", bind, uvp, in.strain, RUGA_MODEL_INTRINSIC,
-                                                RUGA_MEASURE_CAUCHY_GREEN, vertex);
+    if (in.response.strain_response != 0 && bind.rest_source != RUGA_REST_NONE) {
+        ruga_deformation d;
+        vector sdir = in.response.stretch_dir;
+        if (dot(sdir, sdir) > 0.0) {
+            d = ruga_deformation_linked(in.response.stretch, in.response.compression, sdir, con.compression_dir,
+                                        dPref_ds, dPref_dt);
+            d.valid = int(d.valid != 0 && have_rest != 0);
+        } else {
+            int vertex;
+            d = ruga_shader_strain("ruga_microstructure", bind, uvp, in.strain, RUGA_MODEL_INTRINSIC,
+                                   RUGA_MEASURE_CAUCHY_GREEN, vertex);
+        }
         fs = ruga_furrow_setup(in.response.strain_response, in.response.furrow_strain_gain, d, uv_space);
     }
 
@@ -185,94 +314,72 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
     }
     vector dqdx = Dx(qd), dqdy = Dy(qd);  // the warp's Jacobian included (OSL differentiates the fBm)
 
-    // Eq. 6 per octave, in a multiplicative cascade; each octave fades to its mean plateau share once the
-    // footprint spans its cells (ruga_worley_plateau_mean), and is not evaluated at all when fully faded.
-    // Octave k's furrows are sigma_t x cell_width_gain^k wide in its own cells.
-    int octaves = clamp(cl.cell_octaves, 1, RUGA_MICRO_MAX_OCTAVES);
-    float lac = max(cl.cell_lacunarity, 1.0);
+    // Eq. 6 per octave, in a multiplicative cascade (ruga_micro_octave), one call per octave.
+    ruga_micro_octave_setup os;
+    os.q = qd;
+    os.dqx = dqdx;
+    os.dqy = dqdy;
+    os.footprint = footprint;
+    os.fw = fw;
+    os.dims = dims;
+    os.metric = metric_id;
+    os.measure = measure;
+    os.shape = shape;
+    os.junctions = junctions;
+    os.lacunarity = max(cl.cell_lacunarity, 1.0);
+    os.width_gain = clamp(cl.cell_width_gain, 0.1, 10.0);
+    os.profile = clamp(cl.furrow_profile, 0.0, 1.0);
     float sig = max(cl.sigma_t, 0.0);
-    float wgain = clamp(cl.cell_width_gain, 0.1, 10.0);
-    float C = 1.0, pore = 0.0;
-    float scale = 1.0, depth = 1.0;
-    float unresolved = 0.0;  // sum over octaves of (depth * scale)^2 x the share of their slopes the pixel loses
-    float profile = clamp(cl.furrow_profile, 0.0, 1.0);
-    float sig_k = sig, soft_k = 2.0 * sig * profile;
-    float kappa_ref = max(sig, 0.01);  // the b2r's 1/sigma_t (below), per octave relative to the first
-    float rc = max(po.pore_radius, 0.0) * density;  // pore radius in cells, as a metric value
+    os.kappa_ref = max(sig, 0.01);  // the b2r's 1/sigma_t (below), per octave relative to the first
+    os.rc = max(po.pore_radius, 0.0) * density;  // pore radius in cells, as a metric value
     if (metric_id == RUGA_METRIC_SQUARED)
-        rc *= rc;
-    float soft_pore = 2.0 * rc * profile;
-    float plateau_mean = -1.0;
-    float wdepth = 0.0, wsum = 0.0;  // the furrows' weighted depth factors, for D_eff - 1 (furrows.h)
-    vector dC = vector(0), dpore = vector(0);  // screen derivatives (Dx, Dy, 0) of C and pore, analytic
+        os.rc *= os.rc;
+    os.soft_pore = 2.0 * os.rc * os.profile;
+    os.pores = po.pore_depth > 0.0;
+    os.fine_edges = ruga_enum("ruga_microstructure", "fine_furrows", cl.fine_furrows, "cells", "edges", "", "", "");
 
     // The primary lines along the region's: the first octave's domain compressed along Direction by
     // 1/cell_anisotropy, a constant linear map M = I - (1 - 1/a) d d^T, so its cells (and the pores in them) are
     // drawn out along d; M is symmetric, so a furrow's normal n in that domain is M n outside it, and the
     // strain response's frame is taken through M (furrows.h: n.a = n.(M a) there).
-    float shrink = 1.0 - 1.0 / clamp(cl.cell_anisotropy, 1.0, 8.0);
-    vector adir = uv_space ? vector(con.direction[0], con.direction[1], 0) : con.direction;
-    float alen = length(adir);
-    if (shrink > 0.0 && alen > 0.0 && isfinite(alen))
-        adir /= alen;
+    os.shrink = 1.0 - 1.0 / clamp(cl.cell_anisotropy, 1.0, 8.0);
+    os.adir = uv_space ? vector(con.direction[0], con.direction[1], 0) : con.direction;
+    float alen = length(os.adir);
+    if (os.shrink > 0.0 && alen > 0.0 && isfinite(alen))
+        os.adir /= alen;
     else
-        shrink = 0.0;
-    for (int k = 0; k < octaves; k++) {
-        int seed_k = ruga_hash(cl.seed, k);
-        float fade = fw > 0.0 ? ruga_fade_to_mean(footprint * scale, 1.0, RUGA_MICRO_FADE_LO, RUGA_MICRO_FADE_HI) : 0.0;
-        float local = 1.0, f0 = 1e30, wd = 0.0, ws = 0.0;
-        vector dlocal = vector(0), df0 = vector(0);
-        if (fade < 1.0) {
-            point qk = qd * scale;
-            vector dxk = dqdx * scale, dyk = dqdy * scale;
-            ruga_furrow_strain fsk = fs;
-            if (k == 0 && shrink > 0.0) {
-                qk -= shrink * dot(vector(qk), adir) * adir;
-                dxk -= shrink * dot(dxk, adir) * adir;
-                dyk -= shrink * dot(dyk, adir) * adir;
-                fsk.a1 -= shrink * dot(fsk.a1, adir) * adir;
-                fsk.a2 -= shrink * dot(fsk.a2, adir) * adir;
-            }
-            local = ruga_micro_cells(qk, dxk, dyk, dims, cl.jitter, metric_id, cl.exponent, seed_k, sig_k, soft_k, fw,
-                                     measure, k == 0 && junctions, fsk, dlocal, f0, df0, wd, ws);
-            float wk = depth * (1.0 - fade);
-            wdepth += wk * wd;
-            wsum += wk * ws;
-        }
-        if (fade > 0.0 && (plateau_mean < 0.0 || wgain != 1.0))  // the octaves share it when their widths do
-            plateau_mean = ruga_worley_plateau_mean(measure == RUGA_FURROW_DISTANCE ?
-                                                    ruga_micro_distance_threshold(sig_k, cl.jitter, dims) : sig_k,
-                                                    cl.jitter, metric_id, cl.exponent, dims);
-        float mean = fade > 0.0 ? plateau_mean : 1.0;
-        if (fs.on)  // the faded share of the deficit answers to no strain (its mean is kept: furrows.h)
-            wsum += depth * fade * (1.0 - mean);
-        float c = mix(local, mean, fade);
-        float factor = 1.0 - depth * (1.0 - c);
-        dC = dC * factor + (C * depth * (1.0 - fade)) * dlocal;  // product rule; fade is footprint-only
-        C *= factor;
-        unresolved += (depth * scale) * (depth * scale) * (1.0 - (1.0 - fade) * (1.0 - fade))
-                    * (kappa_ref / max(sig_k, 0.01));
-        if (k == 0 && rc > 0.0 && po.pore_depth > 0.0) {
-            float local_pore = 0.0, slope = 0.0;
-            if (fade < 1.0)
-                local_pore = 1.0 - ruga_aastep_folded(rc, f0, fw * length(df0), soft_pore, slope);
-            float mean_pore = 0.0;
-            if (fade > 0.0)
-                mean_pore = junctions ? ruga_micro_junction_share(rc, soft_pore, cl.jitter, dims)
-                                      : ruga_micro_pore_share(rc, soft_pore, metric_id, cl.exponent, dims);
-            pore = mix(local_pore, mean_pore, fade);
-            dpore = (-(1.0 - fade) * slope) * df0;
-        }
-        scale *= lac;
-        depth *= clamp(cl.cell_gain, 0.0, 1.0);
-        sig_k *= wgain;
-        soft_k = 2.0 * sig_k * profile;
-    }
+        os.shrink = 0.0;
+
+    ruga_micro_cascade cs;
+    cs.C = 1.0;
+    cs.dC = vector(0);
+    cs.pore = 0.0;
+    cs.dpore = vector(0);
+    cs.scale = 1.0;
+    cs.depth = 1.0;
+    cs.sig_k = sig;
+    cs.soft_k = 2.0 * sig * os.profile;
+    cs.unresolved = 0.0;
+    cs.plateau_mean = -1.0;
+    cs.wdepth = 0.0;
+    cs.wsum = 0.0;
+    // Written out for each octave, not looped: each octave's index is then a constant, so what depends only on
+    // parameters (its width, depth and plateau mean) folds to a constant per material, and the first octave's own
+    // terms (its anisotropy, the pores) are not in the others' code.
+    int octaves = clamp(cl.cell_octaves, 1, RUGA_MICRO_MAX_OCTAVES);
+    ruga_micro_octave(0, os, cl, fs, cs);
+    if (octaves > 1)
+        ruga_micro_octave(1, os, cl, fs, cs);
+    if (octaves > 2)
+        ruga_micro_octave(2, os, cl, fs, cs);
+    if (octaves > 3)
+        ruga_micro_octave(3, os, cl, fs, cs);
+    float C = cs.C, pore = cs.pore, unresolved = cs.unresolved, wdepth = cs.wdepth, wsum = cs.wsum;
+    vector dC = cs.dC, dpore = cs.dpore;
+    float kappa_ref = os.kappa_ref;
 
     // S1 of Eq. 7: the contrast window on the anisotropic Gabor noise, oriented by the compression direction
     // when one is connected, else by Direction, projected onto the rest surface (3D) or given in st (uv).
-    vector dPref_ds, dPref_dt;  // the rest Jacobian: the contrast's direction and the b2r pullback
-    int have_rest = ruga_jacobian(rest, uvp, dPref_ds, dPref_dt);
     float S1_slope;
     float S1 = ruga_micro_contrast(0.0, 1.0, 0.0, con.eps_l, con.eps_u, S1_slope);  // tau_s = 0: constant
     vector dS1 = vector(0);
@@ -390,9 +497,10 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
         RUGA_GEOMETRY_IN(ruga_in.geometry) \
         RUGA_IN(ruga_in.cells, cell_density) RUGA_IN(ruga_in.cells, jitter) RUGA_IN(ruga_in.cells, metric) \
         RUGA_IN(ruga_in.cells, exponent) RUGA_IN(ruga_in.cells, sigma_t) RUGA_IN(ruga_in.cells, furrow_profile) \
-        RUGA_IN(ruga_in.cells, furrow_measure) RUGA_IN(ruga_in.cells, cell_anisotropy) \
+        RUGA_IN(ruga_in.cells, furrow_shape) RUGA_IN(ruga_in.cells, furrow_measure) RUGA_IN(ruga_in.cells, cell_anisotropy) \
         RUGA_IN(ruga_in.cells, cell_octaves) RUGA_IN(ruga_in.cells, cell_lacunarity) \
-        RUGA_IN(ruga_in.cells, cell_gain) RUGA_IN(ruga_in.cells, cell_width_gain) RUGA_IN(ruga_in.cells, seed) \
+        RUGA_IN(ruga_in.cells, cell_gain) RUGA_IN(ruga_in.cells, cell_width_gain) \
+        RUGA_IN(ruga_in.cells, fine_furrows) RUGA_IN(ruga_in.cells, seed) \
         RUGA_NOISE_SPACE_IN(ruga_in.space) \
         RUGA_IN(ruga_in.distortion, distortion) RUGA_IN(ruga_in.distortion, distortion_scale) \
         RUGA_IN(ruga_in.distortion, distortion_octaves) RUGA_IN(ruga_in.distortion, distortion_lacunarity) \
@@ -403,6 +511,8 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
         RUGA_IN(ruga_in.contrast, compression_dir) \
         RUGA_IN(ruga_in.pores, pore_radius) RUGA_IN(ruga_in.pores, pore_depth) RUGA_IN(ruga_in.pores, pore_placement) \
         RUGA_IN(ruga_in.response, strain_response) RUGA_IN(ruga_in.response, furrow_strain_gain) \
+        RUGA_IN(ruga_in.response, stretch) RUGA_IN(ruga_in.response, compression) \
+        RUGA_IN(ruga_in.response, stretch_dir) \
         RUGA_STRAIN_SOURCE_IN(ruga_in.strain) \
         RUGA_IN(ruga_in.relief, micro_amplitude) RUGA_IN(ruga_in.relief, wrinkle_amount) \
         RUGA_IN(ruga_in.relief, wrinkle_flattening) RUGA_IN(ruga_in.relief, slope_covariance) \

@@ -101,17 +101,17 @@ float ruga_furrow_normal_strain(ruga_furrow_strain fs, vector n)
     return ruga_furrow_eps((fs.s1sq * c * c + fs.s2sq * s * s) / den);
 }
 
-// One step of Eq. 6 under the response: ruga_aastep_folded(edge, x, w, soft) of its furrow (normal n) widened
+// One step of Eq. 6 under the response: ruga_aastep_folded(edge, x, w, soft, shape) of its furrow (normal n) widened
 // by W, with the furrow's depth factor D in depth (1 with the response off: the static step itself). slope: d/dx.
-float ruga_furrow_step(ruga_furrow_strain fs, vector n, float edge, float x, float w, float soft, output float slope,
-                       output float depth)
+float ruga_furrow_step(ruga_furrow_strain fs, vector n, float edge, float x, float w, float soft, int shape,
+                       output float slope, output float depth)
 {
     depth = 1.0;
     if (!fs.on)
-        return ruga_aastep_folded(edge, x, w, soft, slope);
+        return ruga_aastep_folded(edge, x, w, soft, shape, slope);
     depth = exp(-fs.gain * ruga_furrow_normal_strain(fs, n));
     float W = 1.0 / depth;
-    return ruga_aastep_folded(edge * W, x, w, soft * W, slope);
+    return ruga_aastep_folded(edge * W, x, w, soft * W, shape, slope);
 }
 
 // The unresolved slope covariance of the pattern, v I at rest, as v M: M = m1 t1 t1^T + m2 t2 t2^T (see the top),

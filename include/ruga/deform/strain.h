@@ -188,6 +188,38 @@ ruga_deformation ruga_strain_from_green(vector a, vector b, vector e_diag, vecto
     return ruga_strain_from_forms(G, dot(cr, cr), g, ruga_det(g), a, b, dP_ds, dP_dt, model, measure);
 }
 
+// The deformation as a ruga_wrinkles layer hands it on (its outputs stretch = sigma1 - 1, compression = 1/sigma2 - 1
+// and the unit stretch_dir, compression_dir on the rest surface), with the rest Jacobian [dPref/ds dPref/dt] for
+// the directions in st (least squares, G^-1 J^T e): the fields a layer above reads in place of its own analysis.
+// valid = 0 where the values are not finite or a stretch is not positive.
+ruga_deformation ruga_deformation_linked(float stretch, float compression, vector stretch_dir, vector compression_dir,
+                                         vector dPref_ds, vector dPref_dt)
+{
+    ruga_deformation d;
+    d.stretch = stretch;
+    d.compression = compression;
+    d.sigma1 = 1.0 + stretch;
+    d.sigma2 = compression > -1.0 ? 1.0 / (1.0 + compression) : 0.0;
+    d.area_ratio = d.sigma1 * d.sigma2;
+    d.stretch_dir = stretch_dir;
+    d.compression_dir = compression_dir;
+    d.dPref_ds = dPref_ds;
+    d.dPref_dt = dPref_dt;
+    ruga_sym2 gi = ruga_inverse(ruga_first_fundamental_form(dPref_ds, dPref_dt));
+    float a = dot(dPref_ds, stretch_dir), b = dot(dPref_dt, stretch_dir);
+    d.stretch_st = vector(gi.a * a + gi.b * b, gi.b * a + gi.c * b, 0);
+    a = dot(dPref_ds, compression_dir);
+    b = dot(dPref_dt, compression_dir);
+    d.compression_st = vector(gi.a * a + gi.b * b, gi.b * a + gi.c * b, 0);
+    d.dP_ds = vector(0);
+    d.dP_dt = vector(0);
+    d.n_rest = vector(0);
+    d.n_def = vector(0);
+    d.valid = int(d.sigma1 > 0.0 && d.sigma2 > 0.0 && isfinite(d.sigma1 + d.sigma2) &&
+                  isfinite(dot(stretch_dir, compression_dir)));
+    return d;
+}
+
 // The full analysis in the shading context: Jacobians of the UV map at the rest pose (Pref) and the deformed
 // pose (P) from screen-space derivatives (metric.h), then the strain. Degenerate input yields valid = 0 with zero
 // strain.

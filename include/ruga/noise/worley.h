@@ -97,9 +97,31 @@ float ruga_worley_gap(float x, float lo, float hi)
     return max(0.0, max(lo - x, x - hi));
 }
 
-// Insert d, with its difference vector v (feature point - query), into the sorted f[0] <= ... <= f[3] and fv.
-void ruga_worley_insert(float d, vector v, output float f[4], output vector fv[4])
+// The running bound of a search for the nearest 2 or 4 points: the farthest distance it keeps (a select, not an
+// index: nearest may vary per octave).
+float ruga_worley_bound(float f[4], int nearest)
 {
+    return nearest == 2 ? f[1] : f[3];
+}
+
+// Insert d, with its difference vector v (feature point - query), into the sorted f[0] <= ... <= f[n - 1] and
+// fv, n = nearest (2 or 4: the nearest two are all a search for f0 and f1 keeps).
+void ruga_worley_insert(float d, vector v, int nearest, output float f[4], output vector fv[4])
+{
+    if (nearest == 2) {
+        if (d >= f[1])
+            return;
+        if (d < f[0]) {
+            f[1] = f[0];
+            fv[1] = fv[0];
+            f[0] = d;
+            fv[0] = v;
+        } else {
+            f[1] = d;
+            fv[1] = v;
+        }
+        return;
+    }
     if (d >= f[3])
         return;
     if (d < f[2]) {
@@ -137,32 +159,33 @@ point ruga_worley_point2(float cx, float cy, float jitter, int seed)
 // Visit one 3D cell whose seed's inner hashes hyz = hash(iy ^ hash(iz ^ hash(seed))) are given (the same bits
 // as ruga_cell_seed, hoisted out of the loops by the caller).
 void ruga_worley_visit3h(point q, float cx, float cy, float cz, int hyz, float lo, float hi, float jitter,
-                         int metric, float exponent, output float f[4], output vector fv[4])
+                         int metric, float exponent, int nearest, output float f[4], output vector fv[4])
 {
     vector gap = vector(ruga_worley_gap(q[0], cx + lo, cx + hi), ruga_worley_gap(q[1], cy + lo, cy + hi),
                         ruga_worley_gap(q[2], cz + lo, cz + hi));
-    if (ruga_metric_distance(gap, metric, exponent) >= f[3])
+    if (ruga_metric_distance(gap, metric, exponent) >= ruga_worley_bound(f, nearest))
         return;
     vector u = ruga_hash_to_unit3(ruga_hash(int(cx) ^ hyz));
     vector v = point(cx + 0.5 + jitter * (u[0] - 0.5), cy + 0.5 + jitter * (u[1] - 0.5), cz + 0.5 + jitter * (u[2] - 0.5)) - q;
-    ruga_worley_insert(ruga_metric_distance(v, metric, exponent), v, f, fv);
+    ruga_worley_insert(ruga_metric_distance(v, metric, exponent), v, nearest, f, fv);
 }
 
 void ruga_worley_visit2(point q, float cx, float cy, float lo, float hi, float jitter, int metric, float exponent,
-                        int seed, output float f[4], output vector fv[4])
+                        int seed, int nearest, output float f[4], output vector fv[4])
 {
     vector gap = vector(ruga_worley_gap(q[0], cx + lo, cx + hi), ruga_worley_gap(q[1], cy + lo, cy + hi), 0);
-    if (ruga_metric_distance(gap, metric, exponent) >= f[3])
+    if (ruga_metric_distance(gap, metric, exponent) >= ruga_worley_bound(f, nearest))
         return;
     point fp = ruga_worley_point2(cx, cy, jitter, seed);
     vector v = vector(fp[0] - q[0], fp[1] - q[1], 0);
-    ruga_worley_insert(ruga_metric_distance(v, metric, exponent), v, f, fv);
+    ruga_worley_insert(ruga_metric_distance(v, metric, exponent), v, nearest, f, fv);
 }
 
 // f0..f3 at q (domain units: one cell per unit) in 3D, and fv[k], the difference vector from q to the k-th
 // nearest feature point (for gradients: ruga_metric_gradient). jitter in [0, 1]; metric a RUGA_METRIC_* code;
-// exponent for Minkowski. Non-finite q gives zeros.
-void ruga_worley3(point q, float jitter, int metric, float exponent, int seed, output float f[4],
+// exponent for Minkowski; nearest: 4, or 2 for f0 and f1 only (the search bounded by f1, so fewer cells are
+// visited; f[2], f[3] and their fv are then not the distances). Non-finite q gives zeros.
+void ruga_worley3(point q, float jitter, int metric, float exponent, int seed, int nearest, output float f[4],
                   output vector fv[4])
 {
     for (int k = 0; k < 4; k++) {
@@ -188,30 +211,31 @@ void ruga_worley3(point q, float jitter, int metric, float exponent, int seed, o
         for (int jj = 0; jj < 2; jj++) {
             int hyz = ruga_hash(int(cy + jj * nj) ^ hz);
             for (int ii = 0; ii < 2; ii++)
-                ruga_worley_visit3h(q, cx + ii * ni, cy + jj * nj, cz + kk * nk, hyz, lo, hi, J, sm, exponent, f, fv);
+                ruga_worley_visit3h(q, cx + ii * ni, cy + jj * nj, cz + kk * nk, hyz, lo, hi, J, sm, exponent, nearest,
+                                    f, fv);
         }
     }
     // pass 2: the rest of the cube of half-width R around q ((c) above); a z layer or (y, z) row whose gap
     // alone reaches f3 holds no nearer point and is skipped before hashing
-    float R = ruga_metric_reach(f[3], sm);
+    float R = ruga_metric_reach(ruga_worley_bound(f, nearest), sm);
     int i0 = int(floor(q[0] - R - hi) - cx), i1 = int(floor(q[0] + R - lo) - cx);
     int j0 = int(floor(q[1] - R - hi) - cy), j1 = int(floor(q[1] + R - lo) - cy);
     int k0 = int(floor(q[2] - R - hi) - cz), k1 = int(floor(q[2] + R - lo) - cz);
     for (int k = k0; k <= k1; k++) {
         float gz = ruga_worley_gap(q[2], cz + k + lo, cz + k + hi);
-        if (ruga_metric_distance(vector(0, 0, gz), sm, exponent) >= f[3])
+        if (ruga_metric_distance(vector(0, 0, gz), sm, exponent) >= ruga_worley_bound(f, nearest))
             continue;
         int hz = ruga_hash(int(cz + k) ^ hseed);
         int knear = k == 0 || k == nk;
         for (int j = j0; j <= j1; j++) {
             float gy = ruga_worley_gap(q[1], cy + j + lo, cy + j + hi);
-            if (ruga_metric_distance(vector(0, gy, gz), sm, exponent) >= f[3])
+            if (ruga_metric_distance(vector(0, gy, gz), sm, exponent) >= ruga_worley_bound(f, nearest))
                 continue;
             int hyz = ruga_hash(int(cy + j) ^ hz);
             int jknear = knear && (j == 0 || j == nj);
             for (int i = i0; i <= i1; i++)
                 if (!(jknear && (i == 0 || i == ni)))
-                    ruga_worley_visit3h(q, cx + i, cy + j, cz + k, hyz, lo, hi, J, sm, exponent, f, fv);
+                    ruga_worley_visit3h(q, cx + i, cy + j, cz + k, hyz, lo, hi, J, sm, exponent, nearest, f, fv);
         }
     }
     if (metric == RUGA_METRIC_EUCLIDEAN)
@@ -219,8 +243,8 @@ void ruga_worley3(point q, float jitter, int metric, float exponent, int seed, o
             f[k] = sqrt(f[k]);
 }
 
-// f0..f3 and fv at (q[0], q[1]) in 2D (fv in components 0 and 1).
-void ruga_worley2(point q, float jitter, int metric, float exponent, int seed, output float f[4],
+// f0..f3 and fv at (q[0], q[1]) in 2D (fv in components 0 and 1), nearest as for ruga_worley3.
+void ruga_worley2(point q, float jitter, int metric, float exponent, int seed, int nearest, output float f[4],
                   output vector fv[4])
 {
     for (int k = 0; k < 4; k++) {
@@ -239,18 +263,18 @@ void ruga_worley2(point q, float jitter, int metric, float exponent, int seed, o
     int ni = q[0] - cx < 0.5 ? -1 : 1, nj = q[1] - cy < 0.5 ? -1 : 1;
     for (int jj = 0; jj < 2; jj++)
         for (int ii = 0; ii < 2; ii++)
-            ruga_worley_visit2(q, cx + ii * ni, cy + jj * nj, lo, hi, J, sm, exponent, seed, f, fv);
-    float R = ruga_metric_reach(f[3], sm);
+            ruga_worley_visit2(q, cx + ii * ni, cy + jj * nj, lo, hi, J, sm, exponent, seed, nearest, f, fv);
+    float R = ruga_metric_reach(ruga_worley_bound(f, nearest), sm);
     int i0 = int(floor(q[0] - R - hi) - cx), i1 = int(floor(q[0] + R - lo) - cx);
     int j0 = int(floor(q[1] - R - hi) - cy), j1 = int(floor(q[1] + R - lo) - cy);
     for (int j = j0; j <= j1; j++) {
         float gy = ruga_worley_gap(q[1], cy + j + lo, cy + j + hi);
-        if (ruga_metric_distance(vector(0, gy, 0), sm, exponent) >= f[3])
+        if (ruga_metric_distance(vector(0, gy, 0), sm, exponent) >= ruga_worley_bound(f, nearest))
             continue;
         int jnear = j == 0 || j == nj;
         for (int i = i0; i <= i1; i++)
             if (!(jnear && (i == 0 || i == ni)))
-                ruga_worley_visit2(q, cx + i, cy + j, lo, hi, J, sm, exponent, seed, f, fv);
+                ruga_worley_visit2(q, cx + i, cy + j, lo, hi, J, sm, exponent, seed, nearest, f, fv);
     }
     if (metric == RUGA_METRIC_EUCLIDEAN)
         for (int k = 0; k < 4; k++)
@@ -315,6 +339,36 @@ float ruga_worley_plateau_mean(float t, float jitter, int metric, float exponent
               + 8.485746716e-07 * ruga_worley_plateau_term(15.74067864, ut, te, V, alpha)
               + 1.048001175e-09 * ruga_worley_plateau_term(22.86313174, ut, te, V, alpha);
     return clamp(exp(-ut) * sum, 0.0, 1.0);
+}
+
+// One Gauss-Laguerre node of the integral below, at u = x (weight w applied by the caller).
+float ruga_worley_edge_term(float x, float te, float V, float alpha)
+{
+    return exp(x - V * pow(pow(x / V, 1.0 / alpha) + te, alpha));
+}
+
+// Share of the domain whose two nearest distances differ by at least t, P(f1 - f0 >= t): for the Poisson process,
+// given f0 the next arrival is exponential past V f0^alpha, so P = Int_0^inf exp(-V (f0(u) + t)^alpha + u) e^-u du,
+// f0(u) = (u / V)^(1/alpha) (8-point Gauss-Laguerre); the jittered grid matches it at t c, c = 0.70 + 0.20 J in 3D,
+// 0.59 + 0.22 J + 0.25 t in 2D (Euclidean, J 0.5-1, t 0.01-0.25: within 0.03 of the best c, against
+// rugakit.reference.noise.worley). Written without loops, to fold to a constant as the plateau mean does.
+float ruga_worley_edge_mean(float t, float jitter, int metric, float exponent, int dims)
+{
+    if (!(t > 0.0))
+        return 1.0;
+    float V, alpha;
+    ruga_metric_ball(metric, exponent, dims, V, alpha);
+    float J = clamp(jitter, 0.0, 1.0);
+    float te = t * (dims == 3 ? 0.70 + 0.20 * J : 0.59 + 0.22 * J + 0.25 * t);
+    float sum = 0.3691885893 * ruga_worley_edge_term(0.1702796323, te, V, alpha)
+              + 0.4187867808 * ruga_worley_edge_term(0.9037017768, te, V, alpha)
+              + 0.1757949866 * ruga_worley_edge_term(2.25108663, te, V, alpha)
+              + 0.03334349226 * ruga_worley_edge_term(4.26670017, te, V, alpha)
+              + 0.002794536235 * ruga_worley_edge_term(7.045905402, te, V, alpha)
+              + 9.076508773e-05 * ruga_worley_edge_term(10.75851601, te, V, alpha)
+              + 8.485746716e-07 * ruga_worley_edge_term(15.74067864, te, V, alpha)
+              + 1.048001175e-09 * ruga_worley_edge_term(22.86313174, te, V, alpha);
+    return clamp(sum, 0.0, 1.0);
 }
 
 // Share of the domain within metric distance r of a feature point: P(f0 < r).

@@ -43,6 +43,7 @@ def check_defaults_are_the_skin_preset(ctx):
     # and the skin preset sets every parameter that shapes the look
     layout = {"Pref", "st", "pref_space", "uv_source", "seed", "noise_space", "uv_scale", "base_height", "base_gradient", "wrinkle_amount",
               "compression_dir", "slope_covariance", "filter_width",
+              "stretch", "compression", "stretch_dir",  # the wrinkles' strain, linked in a network
               "height_map", "height_map_scale",  # an asset's baked map, not a look
               "strain_source", "strain_diag", "strain_offdiag"}  # the host's strain, bound per mesh
     missing = {n for n, p in info.items() if not p["output"]} - layout - set(skin)

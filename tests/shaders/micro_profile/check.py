@@ -97,7 +97,7 @@ def check_enough_sites(ctx):
 
 
 def check_distance_measure_width_and_depth(ctx):
-    for case in ("v", "v_filtered", "step"):
+    for case in ("v", "v_filtered", "step", "u", "u_filtered"):
         m = np.array(_measure(ctx, case))
         w, d = m[:, 1] / SIGMA, m[:, 2] / DEPTH
         assert np.all(np.abs(w - 1) < 0.10), f"{case}: half-depth widths {w.min():.3f}-{w.max():.3f} of sigma_t"
@@ -113,8 +113,9 @@ def check_difference_measure_widens_along_the_edge(ctx):
 
 def check_profiles_differ(ctx):
     """The V is pointed (its floor, within 2 % of the depth, 0.04 sigma_t wide, a texel of the bake's bilinear
-    reading), the groove flat (its floor sigma_t wide)."""
-    for case, lo, hi in (("v", 0.0, 0.2), ("step", 0.8, 1.2)):
+    reading), the U round (0.2 sigma_t: s^2 < 0.02 for s = x / (sqrt(2) sigma_t), x twice the distance), the
+    groove flat (its floor sigma_t wide)."""
+    for case, lo, hi in (("v", 0.0, 0.12), ("u", 0.14, 0.3), ("step", 0.8, 1.2)):
         h = ctx.images[f"{case}.micro_height"][..., 0].astype(np.float64)
         floors = []
         for c, n, s in SITES[:20]:
@@ -123,8 +124,37 @@ def check_profiles_differ(ctx):
         assert lo <= np.median(floors) <= hi, f"{case}: floor {np.median(floors):.2f} of sigma_t"
 
 
+def check_cross_section_is_the_closed_form(ctx):
+    """Each clean crossing's profile is the soft step's closed form (rugakit.reference.noise.soft_step) of twice the
+    distance to the edge, -depth (1 - r(2 |u|)), r centred on sigma_t with a 2 sigma_t ramp: a line (V) or a parabola
+    (U), within 4 % of the depth away from its kinks (the V's point, and where each shape's wall meets the plateau,
+    at |u| = sigma_t (V) and sigma_t / sqrt(2) (U)): the bake's bilinear reading rounds them off."""
+    for case, shape, rim in (("v", "V", 1.0), ("u", "U", np.sqrt(0.5))):
+        h = ctx.images[f"{case}.micro_height"][..., 0].astype(np.float64)
+        for c, n, _s in SITES[:20]:
+            u, p = _profile(h, c, n)
+            want = -DEPTH * (1.0 - N.soft_step(SIGMA, 2.0 * np.abs(u), 2.0 * SIGMA, shape))
+            away = (np.abs(u) > 0.1 * SIGMA) & (np.abs(np.abs(u) - rim * SIGMA) > 0.15 * SIGMA)
+            err = np.abs(p - want)[away].max() / DEPTH
+            assert err < 0.04, f"{case}: the cross-section is {err:.3f} of the depth from its closed form"
+
+
+def check_shapes_differ_between_their_half_depth_and_the_plateau(ctx):
+    """At a quarter of the depth the U's walls are nearer the plateau's edge than the V's: a U reaches the plateau
+    at sqrt(2) sigma_t (twice the distance), the V at 2 sigma_t."""
+    width = {}
+    for case in ("v", "u"):
+        h = ctx.images[f"{case}.micro_height"][..., 0].astype(np.float64)
+        w = []
+        for c, n, _s in SITES[:20]:
+            u, p = _profile(h, c, n)
+            w.append((p < -0.02 * DEPTH).sum() * (u[1] - u[0]) / SIGMA)
+        width[case] = float(np.median(w))
+    assert abs(width["v"] - 2.0 * 0.98) < 0.1 and abs(width["u"] - np.sqrt(2.0) * np.sqrt(0.98)) < 0.1, width
+
+
 def check_unresolved_is_the_mean(ctx):
-    for case, coarse in (("v", "coarse"), ("v_difference", "coarse_difference")):
+    for case, coarse in (("v", "coarse"), ("v_difference", "coarse_difference"), ("u", "coarse_u")):
         h = ctx.images[f"{case}.micro_height"][..., 0].astype(np.float64)
         c = ctx.images[f"{coarse}.micro_height"][..., 0].astype(np.float64)
         assert np.ptp(c) < 0.02 * DEPTH, f"{coarse}: the coarse bake still shows the cells"

@@ -66,6 +66,19 @@ def check_vertex_strain_agrees_with_the_derivatives(ctx):
     assert np.abs(a - b)[cov].max() < 1e-4 * np.abs(b).max(), "per-vertex strain and derivatives disagree"
 
 
+def check_linked_strain_is_the_analysis(ctx):
+    """The closed-form strain handed over as a network links it (stretch, compression and their directions) answers
+    as the shader's own analysis of the same plane does, height and roughness, to float rounding."""
+    for linked, own in (("linked_compress", "compress"), ("linked_stretch", "stretch")):
+        cov = _img(ctx, own, "coverage")[..., 0] > 0
+        for out in ("height", "roughness"):
+            a, b = _img(ctx, linked, out), _img(ctx, own, out)
+            assert np.abs(a - b)[cov].max() < 1e-4 * np.abs(b).max(), f"{linked}: the linked strain's {out} differs"
+        static = _img(ctx, own + "_off", "height")
+        assert np.abs(_img(ctx, linked, "height") - static)[cov].max() > 0.05 * np.abs(static).max(), \
+            f"{linked}: the linked strain changes nothing"
+
+
 def check_roughness_follows(ctx):
     r = {c: _img(ctx, c, "roughness")[..., 0][_img(ctx, c, "coverage")[..., 0] > 0].mean()
          for c in ("lo_rest", "lo_stretch", "lo_compress")}

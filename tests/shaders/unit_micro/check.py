@@ -12,8 +12,13 @@ from rugakit.reference import noise as N
 
 CASES = {"euclidean3": ("euclidean", 3, 0.06, 0.06), "manhattan3": ("manhattan", 3, 0.06, 0.06),
          "chebyshev2": ("chebyshev", 2, 0.06, 0.06), "hard2": ("euclidean", 2, 0.0, 0.04),
-         "distance3": ("euclidean", 3, 0.06, 0.06), "distance_manhattan2": ("manhattan", 2, 0.06, 0.06)}
-DISTANCE = ("distance3", "distance_manhattan2")  # furrow_measure distance
+         "distance3": ("euclidean", 3, 0.06, 0.06), "distance_manhattan2": ("manhattan", 2, 0.06, 0.06),
+         "u_distance3": ("euclidean", 3, 0.06, 0.06), "u_chebyshev2": ("chebyshev", 2, 0.06, 0.06),
+         "edges3": ("euclidean", 3, 0.06, 0.06), "edges_manhattan2": ("manhattan", 2, 0.06, 0.06)}
+DISTANCE = ("distance3", "distance_manhattan2", "u_distance3", "edges3")  # furrow_measure distance
+U_SHAPE = ("u_distance3", "u_chebyshev2")  # Furrow Shape U (the others V)
+EDGES = ("edges3", "edges_manhattan2")  # the step on f1 - f0 alone
+FD_STEP, FD_STEP_U = 1e-3, 2e-4  # the central differences' step (test.toml's fd_step), smaller where a U curves
 JITTER, SEED, TAU, EPS_L, EPS_U = 0.85, 7, 0.45, -0.2, 0.7
 
 
@@ -28,9 +33,9 @@ def check_cells(ctx):
         f, v = N.worley(q, JITTER, metric, 3.0, SEED, dims, vectors=True)
         if dims == 2:
             v[..., 2] = 0.0
-        ref = N.cells_eq6(f, v, metric, sigma, soft, case in DISTANCE)
+        ref = N.cells_eq6(f, v, metric, sigma, soft, case in DISTANCE, "U" if case in U_SHAPE else "V", case in EDGES)
         cells, f0 = _flat(ctx, case, "cells"), _flat(ctx, case, "f0")
-        assert 0.3 < ref.mean() < 0.9 and ref.min() == 0.0, f"{case}: the grid misses furrows or plateaus"
+        assert 0.3 < ref.mean() < 0.95 and ref.min() == 0.0, f"{case}: the grid misses furrows or plateaus"
         err = np.abs(cells - ref)
         # float32 distances: the soft ramp (slope 1/soft) amplifies their ~1e-7 rounding; a hard step flips
         # only where a difference sits within rounding of sigma_t
@@ -43,10 +48,12 @@ def check_cells_derivative(ctx):
     for case, (_metric, _dims, soft, _sigma) in CASES.items():
         fd = _flat(ctx, case, "fd", 3)
         d = _flat(ctx, case, "dcx")
-        central = (fd[:, 2] - fd[:, 0]) / 2e-3
+        h = FD_STEP_U if case in U_SHAPE else FD_STEP
+        central = (fd[:, 2] - fd[:, 0]) / (2 * h)
         # no kink or ramp end inside +-h: there the second difference is h |slope jump| (>= 1e-4 for jumps
-        # >= 0.1); inside the ramps the products of linear steps curve by far less
-        smooth = np.abs(fd[:, 2] - 2 * fd[:, 1] + fd[:, 0]) < 1e-4
+        # >= 0.1 at h = 1e-3, >= 0.3 at 2e-4); inside the ramps the products of linear steps curve by far less, and
+        # the U's parabolas by h^2 2 / b^2 (b = soft / sqrt(2)): 4.4e-5 at the U cases' h
+        smooth = np.abs(fd[:, 2] - 2 * fd[:, 1] + fd[:, 0]) < (6e-5 if case in U_SHAPE else 1e-4)
         # a ramp's foot or top inside +-h (one side clamped at 0 or 1) bends by less than that when the ramp is
         # shallow or the end near +-h
         for end in (0.0, 1.0):
@@ -97,8 +104,13 @@ def check_pore_share(ctx):
         V = {"euclidean": 4 / 3 * np.pi if dims == 3 else np.pi, "manhattan": 4 / 3 if dims == 3 else 2.0,
              "chebyshev": 2.0 ** dims}[metric]
         x, w = leggauss(200)
-        t = np.maximum(rc[:, None] + 0.5 * a[:, None] * x[None], 0.0)
-        ramp = ((1 - np.exp(-V * t ** dims)) * w[None]).sum(1) / 2  # mean over [rc - a/2, rc + a/2]
+        if case in U_SHAPE:  # the parabola's transition: density 2s over s in [0, 1], t = rc - a/2 + s a/sqrt(2)
+            s = 0.5 * (x + 1.0)
+            t = np.maximum(rc[:, None] - 0.5 * a[:, None] + s[None] * a[:, None] / np.sqrt(2.0), 0.0)
+            ramp = ((1 - np.exp(-V * t ** dims)) * (w * s)[None]).sum(1)
+        else:  # the mean over [rc - a/2, rc + a/2]
+            t = np.maximum(rc[:, None] + 0.5 * a[:, None] * x[None], 0.0)
+            ramp = ((1 - np.exp(-V * t ** dims)) * w[None]).sum(1) / 2
         ref = np.where(a > 0, ramp, 1 - np.exp(-V * np.maximum(rc, 0) ** dims))
         pore = _flat(ctx, case, "pore")
         assert pore.max() > 0.1, f"{case}: pore share never large"

@@ -12,9 +12,12 @@ from __future__ import annotations
 from typing import Any, Iterable
 
 #: How a later shader of a beauty network takes an earlier one's outputs (input name -> output name).
+#: The strain rules hand ruga_wrinkles' deformation analysis to ruga_microstructure's furrows, which then do not
+#: repeat it.
 LAYER_LINKS = {"base_height": "height", "base_gradient": "height_gradient", "wrinkle_amount": "wrinkle_amount",
                "compression_dir": "compression_dir", "slope_covariance": "slope_covariance",
-               "base_slope_covariance": "slope_covariance"}
+               "base_slope_covariance": "slope_covariance", "stretch": "stretch", "compression": "compression",
+               "stretch_dir": "stretch_dir"}
 
 #: Principled BSDF inputs a preset's "material" block may set (JSON key -> socket name).
 MATERIAL_SOCKETS = {
@@ -38,7 +41,8 @@ def layer_connections(inputs: Iterable[str], outputs: Iterable[str],
 def network_order(infos: list[dict[str, Any]], layer_links: dict[str, str] | None = None) -> list[dict[str, Any]]:
     """Shader interfaces (``rugakit.contract.info.query`` records) in layering order: the more of the rules'
     inputs a shader takes, the later it comes (ruga_wrinkles takes base_height and base_gradient;
-    ruga_microstructure also wrinkle_amount, compression_dir and slope_covariance); ties keep name order."""
+    ruga_microstructure also wrinkle_amount, compression_dir, slope_covariance and the strain); ties keep name
+    order."""
     links = LAYER_LINKS if layer_links is None else layer_links
 
     def takes(info: dict[str, Any]) -> int:

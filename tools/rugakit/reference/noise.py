@@ -173,23 +173,32 @@ def furrow_x(f: np.ndarray, v: np.ndarray, metric: str, i: int, j: int, distance
     return np.where(g > 1e-6, 2 * (f[:, i] - f[:, j]) / np.maximum(g, 1e-6), f[:, i] - f[:, j])
 
 
-def soft_step(edge: float | np.ndarray, x: np.ndarray, soft: float | np.ndarray) -> np.ndarray:
-    """The unfiltered step of Eq. 6 (include/ruga/filter/aastep.h): hard (x >= edge) where soft is 0, else a linear
-    ramp ``soft`` wide centred on the edge (edge and soft may vary per point)."""
+def soft_step(edge: float | np.ndarray, x: np.ndarray, soft: float | np.ndarray, shape: str = "V") -> np.ndarray:
+    """The unfiltered step of Eq. 6 (include/ruga/filter/aastep.h): hard (x >= edge) where soft is 0, else a ramp
+    from edge - soft/2, 1/2 at the edge: linear and ``soft`` long (shape V), or the parabola s^2 over
+    soft/sqrt(2) (U); edge and soft may vary per point."""
     x, edge, soft = (np.asarray(a, np.float64) for a in (x, edge, soft))
-    ramp = np.clip((x - edge) / np.where(soft > 0, soft, 1.0) + 0.5, 0.0, 1.0)
+    safe = np.where(soft > 0, soft, 1.0)
+    if shape == "U":
+        ramp = np.clip((x - edge + 0.5 * safe) / (safe / np.sqrt(2.0)), 0.0, 1.0) ** 2
+    else:
+        ramp = np.clip((x - edge) / safe + 0.5, 0.0, 1.0)
     return np.where(soft > 0, ramp, (x >= edge).astype(np.float64))
 
 
-def cells_eq6(f: np.ndarray, v: np.ndarray, metric: str, sigma_t: float, soft: float, distance: bool) -> np.ndarray:
+def cells_eq6(f: np.ndarray, v: np.ndarray, metric: str, sigma_t: float, soft: float, distance: bool,
+              shape: str = "V", edges: bool = False) -> np.ndarray:
     """One octave's plateau mask of Eq. 6 as ruga_micro_cells forms it (unfiltered, no strain): the product of the
     steps on f1 - f0, f2 - f1 and f3 - f1, or for the distance measure the steps on x10 and x21 (furrow_x), x21's
     blended to the difference measure's pair s(f2 - f1) s(f3 - f1) where the second and third points tie (weight
-    smoothstep(0, sigma_t / 2, f3 - f2))."""
-    s10 = soft_step(sigma_t, furrow_x(f, v, metric, 1, 0, distance), soft)
-    pair = soft_step(sigma_t, f[:, 2] - f[:, 1], soft) * soft_step(sigma_t, f[:, 3] - f[:, 1], soft)
+    smoothstep(0, sigma_t / 2, f3 - f2)); with ``edges`` the step on f1 - f0 (or x10) alone. ``shape``: the
+    steps' ramp (soft_step)."""
+    s10 = soft_step(sigma_t, furrow_x(f, v, metric, 1, 0, distance), soft, shape)
+    if edges:
+        return s10
+    pair = soft_step(sigma_t, f[:, 2] - f[:, 1], soft, shape) * soft_step(sigma_t, f[:, 3] - f[:, 1], soft, shape)
     if not distance:
         return s10 * pair
     t = np.clip((f[:, 3] - f[:, 2]) / max(0.5 * sigma_t, 1e-6), 0.0, 1.0)
     w = t * t * (3 - 2 * t)
-    return s10 * (pair + w * (soft_step(sigma_t, furrow_x(f, v, metric, 2, 1, True), soft) - pair))
+    return s10 * (pair + w * (soft_step(sigma_t, furrow_x(f, v, metric, 2, 1, True), soft, shape) - pair))

@@ -492,7 +492,7 @@ def run(args: argparse.Namespace) -> int:
     record["goals"] = {
         "wrinkles_vs_osl_gabor <= 1.15": ratios["wrinkles_vs_osl_gabor"] <= 1.15,
         "wrinkles_vs_blender_gabor <= 0.5": ratios["wrinkles_vs_blender_gabor"] <= 0.5,
-        "microstructure_vs_blender_gabor <= 0.75": ratios["microstructure_vs_blender_gabor"] <= 0.75,
+        "microstructure_vs_blender_gabor <= 0.6": ratios["microstructure_vs_blender_gabor"] <= 0.6,
         "network_vs_blender_gabor <= 0.8": ratios["network_vs_blender_gabor"] <= 0.8,  # the cost budget (docs/performance.md)
         "folds_vs_osl_gabor <= 1.15": ratios["folds_vs_osl_gabor"] <= 1.15,
         "network_folds_vs_blender_gabor <= 0.8": ratios["network_folds_vs_blender_gabor"] <= 0.8,

@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
 """emit.glsl's preprocessing of OSL text into GLSL (cpp with ruga/glsl/prelude.h): the prelude's mappings, the
-string literals that become 0, and the ones it refuses."""
+string literals that become 0, and the ones it refuses; array initializers as constructors; OSL's vector noise
+by its arguments."""
 
 from __future__ import annotations
 
@@ -36,3 +37,17 @@ def test_strings_passed_along_become_zero_and_enums_their_index():
 def test_a_compared_string_is_refused():
     with pytest.raises(RugaError, match="string literal is compared"):
         preprocess('int h(string s) { return s == "x"; }\n', "probe")
+
+
+def test_braced_array_initializers_become_constructors():
+    code = preprocess("float f() { float w[3] = { 5.0, max(1.0, 2.0), 5.0 }; return w[1]; }\n", "probe")
+    assert "float w[3] = float[3](5.0, max(1.0, 2.0), 5.0);" in code
+
+
+def test_noise_picks_the_dimension_by_its_arguments():
+    code = preprocess('vector f(point p, float x) { vector a = noise("perlin", p, x); vector b = noise("snoise", p); '
+                      'vector c = noise("snoise", x, x); return a + b + c; }\n', "probe")
+    assert "ruga_osl_perlin(p, x)" in code and "ruga_osl_perlin(p)" in code and "ruga_osl_perlin(x, x)" in code
+    for signature in ("vec3 ruga_osl_perlin(vec3 p, float t)", "vec3 ruga_osl_perlin(vec3 p)",
+                      "vec3 ruga_osl_perlin(float x, float y)"):
+        assert signature in code

@@ -204,14 +204,14 @@ void ruga_micro_octave(int k, ruga_micro_octave_setup os, ruga_microstructure_ce
             fsk.a2 -= os.shrink * dot(fsk.a2, os.adir) * os.adir;
         }
         local = ruga_micro_cells(qk, dxk, dyk, os.dims, cl.jitter, os.metric, cl.exponent, seed_k, cs.sig_k,
-                                 cs.soft_k, os.shape, os.fw, os.measure, edges, k == 0 && os.junctions, fsk,
+                                 cs.soft_k, os.shape, os.fw, os.measure, edges, int(k == 0 && os.junctions != 0), fsk,
                                  dlocal, f0, df0, wd, ws);
         float wk = cs.depth * (1.0 - fade);
         cs.wdepth += wk * wd;
         cs.wsum += wk * ws;
     }
     if (fade > 0.0 && (cs.plateau_mean < 0.0 || os.width_gain != 1.0 || k == 1)) {  // shared while widths and kinds are
-        if (edges)
+        if (edges != 0)
             cs.plateau_mean = ruga_micro_edge_mean(cs.sig_k, cl.jitter, os.metric, cl.exponent, os.dims, os.measure);
         else
             cs.plateau_mean = ruga_worley_plateau_mean(os.measure == RUGA_FURROW_DISTANCE ?
@@ -219,7 +219,7 @@ void ruga_micro_octave(int k, ruga_micro_octave_setup os, ruga_microstructure_ce
                                                        : cs.sig_k, cl.jitter, os.metric, cl.exponent, os.dims);
     }
     float mean = fade > 0.0 ? cs.plateau_mean : 1.0;
-    if (fs.on)  // the faded share of the deficit answers to no strain (its mean is kept: furrows.h)
+    if (fs.on != 0)  // the faded share of the deficit answers to no strain (its mean is kept: furrows.h)
         cs.wsum += cs.depth * fade * (1.0 - mean);
     float c = mix(local, mean, fade);
     float factor = 1.0 - cs.depth * (1.0 - c);
@@ -227,13 +227,13 @@ void ruga_micro_octave(int k, ruga_micro_octave_setup os, ruga_microstructure_ce
     cs.C *= factor;
     cs.unresolved += (cs.depth * cs.scale) * (cs.depth * cs.scale) * (1.0 - (1.0 - fade) * (1.0 - fade))
                    * (os.kappa_ref / max(cs.sig_k, 0.01));
-    if (k == 0 && os.rc > 0.0 && os.pores) {
+    if (k == 0 && os.rc > 0.0 && os.pores != 0) {
         float local_pore = 0.0, slope = 0.0;
         if (fade < 1.0)
             local_pore = 1.0 - ruga_aastep_folded(os.rc, f0, os.fw * length(df0), os.soft_pore, os.shape, slope);
         float mean_pore = 0.0;
         if (fade > 0.0)
-            mean_pore = os.junctions ? ruga_micro_junction_share(os.rc, os.soft_pore, os.shape, cl.jitter, os.dims)
+            mean_pore = os.junctions != 0 ? ruga_micro_junction_share(os.rc, os.soft_pore, os.shape, cl.jitter, os.dims)
                                      : ruga_micro_pore_share(os.rc, os.soft_pore, os.shape, os.metric,
                                                              cl.exponent, os.dims);
         cs.pore = mix(local_pore, mean_pore, fade);
@@ -260,10 +260,10 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
     int junctions = ruga_enum("ruga_microstructure", "pore_placement", po.pore_placement, "plateaus", "junctions", "",
                               "", "");
     int uv_space = ruga_noise_space("ruga_microstructure", in.space.noise_space);
-    int dims = uv_space ? 2 : 3;
+    int dims = uv_space != 0 ? 2 : 3;
     // Binding (binding.h): without a rest pose the pattern sits on P in object space (it slides where the
     // surface deforms) and a warning says so.
-    ruga_binding bind = ruga_shader_bind("ruga_microstructure", in.geometry, !uv_space,
+    ruga_binding bind = ruga_shader_bind("ruga_microstructure", in.geometry, int(uv_space == 0),
                                          "the pattern follows P in object space");
     out.binding.rest_binding = bind.rest_source;
     out.binding.uv_binding = bind.uv_source;
@@ -306,7 +306,7 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
         float ds = max(dis.distortion_scale, 1e-3);
         point pn = q * ds;
         float var = RUGA_BOX_VARIANCE * (footprint * ds) * (footprint * ds);
-        vector w = uv_space ? ruga_fbm2(pn, dis.distortion_octaves, dis.distortion_lacunarity, dis.distortion_gain,
+        vector w = uv_space != 0 ? ruga_fbm2(pn, dis.distortion_octaves, dis.distortion_lacunarity, dis.distortion_gain,
                                         cl.seed, var)
                             : ruga_fbm3(pn, dis.distortion_octaves, dis.distortion_lacunarity, dis.distortion_gain,
                                         cl.seed, var);
@@ -335,7 +335,7 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
     if (metric_id == RUGA_METRIC_SQUARED)
         os.rc *= os.rc;
     os.soft_pore = 2.0 * os.rc * os.profile;
-    os.pores = po.pore_depth > 0.0;
+    os.pores = int(po.pore_depth > 0.0);
     os.fine_edges = ruga_enum("ruga_microstructure", "fine_furrows", cl.fine_furrows, "cells", "edges", "", "", "");
 
     // The primary lines along the region's: the first octave's domain compressed along Direction by
@@ -343,7 +343,7 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
     // drawn out along d; M is symmetric, so a furrow's normal n in that domain is M n outside it, and the
     // strain response's frame is taken through M (furrows.h: n.a = n.(M a) there).
     os.shrink = 1.0 - 1.0 / clamp(cl.cell_anisotropy, 1.0, 8.0);
-    os.adir = uv_space ? vector(con.direction[0], con.direction[1], 0) : con.direction;
+    os.adir = uv_space != 0 ? vector(con.direction[0], con.direction[1], 0) : con.direction;
     float alen = length(os.adir);
     if (os.shrink > 0.0 && alen > 0.0 && isfinite(alen))
         os.adir /= alen;
@@ -384,24 +384,24 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
     float S1 = ruga_micro_contrast(0.0, 1.0, 0.0, con.eps_l, con.eps_u, S1_slope);  // tau_s = 0: constant
     vector dS1 = vector(0);
     if (con.tau_s != 0.0) {
-        int connected = dot(con.compression_dir, con.compression_dir) > 0.0;
-        vector d = connected ? con.compression_dir : con.direction;
-        if (uv_space) {
-            if (connected && have_rest) {  // rest-space direction -> st: least squares through the Jacobian
+        int connected = int(dot(con.compression_dir, con.compression_dir) > 0.0);
+        vector d = connected != 0 ? con.compression_dir : con.direction;
+        if (uv_space != 0) {
+            if (connected != 0 && have_rest != 0) {  // rest-space direction -> st: least squares through the Jacobian
                 ruga_sym2 g = ruga_first_fundamental_form(dPref_ds, dPref_dt);
                 ruga_sym2 gi = ruga_inverse(g);
                 float a = dot(d, dPref_ds), b = dot(d, dPref_dt);
                 d = vector(gi.a * a + gi.b * b, gi.b * a + gi.c * b, 0);
             }
             d = vector(d[0], d[1], 0);
-        } else if (have_rest) {
+        } else if (have_rest != 0) {
             vector n = ruga_jacobian_normal(dPref_ds, dPref_dt);
             d -= dot(d, n) * n;
         }
         float dl = length(d);
         if (dl > 1e-12 && isfinite(dl))
             d /= dl;
-        else if (!uv_space && have_rest)
+        else if (uv_space == 0 && have_rest != 0)
             d = normalize(dPref_ds);
         else
             d = vector(1, 0, 0);
@@ -414,7 +414,7 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
         if (g > 1e-3) {  // below, the footprint sees only the mean of S1
             int gseed = ruga_hash(cl.seed, 0x6ab0);
             ruga_gabor_params gp = ruga_gabor_setup(f, con.gabor_bandwidth, float(con.gabor_impulses), gseed, dims);
-            xi = uv_space ? ruga_gabor2(gp, base, d, grad) : ruga_gabor3(gp, base, d, grad);
+            xi = uv_space != 0 ? ruga_gabor2(gp, base, d, grad) : ruga_gabor3(gp, base, d, grad);
         }
         S1 = ruga_micro_contrast(xi, g, con.tau_s, con.eps_l, con.eps_u, S1_slope);
         dS1 = S1_slope * vector(dot(grad, Dx(base)), dot(grad, Dy(base)), 0);
@@ -442,6 +442,7 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
     vector map_slope = vector(0);
     ruga_sym2 map_cov = ruga_sym2_make(0, 0, 0);
     int have_map = 0;
+#ifndef RUGA_GLSL  // a texture by file name (OSL's texture()); in GLSL the baked height is not read
     if (rel.height_map != "") {
         have_map = ruga_moments_lookup(rel.height_map, uvp, 0.0, map_h, map_slope, map_cov) && isfinite(map_k);
         if (have_map) {
@@ -451,12 +452,13 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
             warning("ruga_microstructure: height_map \"%s\" cannot be read as a texture (or its scale is not "
                     "finite); no baked height", rel.height_map);
     }
+#endif
 
     // The bump from the analytic screen derivatives of micro_height, mapped to st derivatives, plus the layer
     // below's (its height_gradient when connected, else Dx/Dy of base_height), onto the deformed surface (layer.h).
     float hs, ht;
     ruga_st_derivatives(dmicro[0], dmicro[1], Dx(uvp), Dy(uvp), hs, ht);
-    if (have_map) {
+    if (have_map != 0) {
         hs += map_k * map_slope[0];
         ht += map_k * map_slope[1];
     }
@@ -478,15 +480,15 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
     if (var_micro > 0.0 && isfinite(var_micro)) {
         vector pT, pB;
         ruga_layer_pullback(fr, uv_space, in.space.uv_scale, dPref_ds, dPref_dt, pT, pB);
-        if (fs.on)
-            Cm = ruga_furrow_slope_tensor(fs, pT, pB) * var_micro;
+        if (fs.on != 0)
+            Cm = ruga_sym2_scale(ruga_furrow_slope_tensor(fs, pT, pB), var_micro);
         else
             Cm = ruga_sym2_make(var_micro * dot(pT, pT), var_micro * dot(pT, pB), var_micro * dot(pB, pB));
     }
-    if (have_map)
-        Cm = Cm + ruga_layer_cov_st(fr, map_cov) * (map_k * map_k);
+    if (have_map != 0)
+        Cm = ruga_sym2_add(Cm, ruga_sym2_scale(ruga_layer_cov_st(fr, map_cov), map_k * map_k));
     ruga_sym2 Cw = ruga_sym2_make(rel.slope_covariance[0], rel.slope_covariance[1], rel.slope_covariance[2]);
-    ruga_layer_roughness(in.layer.base_roughness, Cw + Cm, fr, out.layer);
+    ruga_layer_roughness(in.layer.base_roughness, ruga_sym2_add(Cw, Cm), fr, out.layer);
 }
 
 // ruga_microstructure_shade() from the parameters in scope, by name, and the int base_gradient_connected

@@ -44,15 +44,15 @@ ruga_furrow_strain ruga_furrow_setup(int enabled, float gain, ruga_deformation d
 {
     ruga_furrow_strain fs;
     fs.gain = clamp(gain, 0.0, 10.0);
-    fs.on = enabled != 0 && d.valid && fs.gain > 0.0 && isfinite(d.sigma1 + d.sigma2) &&
-            (fabs(d.sigma1 - 1.0) > RUGA_FURROW_DEADBAND || fabs(d.sigma2 - 1.0) > RUGA_FURROW_DEADBAND);
+    fs.on = int(enabled != 0 && d.valid != 0 && fs.gain > 0.0 && isfinite(d.sigma1 + d.sigma2) &&
+                (fabs(d.sigma1 - 1.0) > RUGA_FURROW_DEADBAND || fabs(d.sigma2 - 1.0) > RUGA_FURROW_DEADBAND));
     fs.s1sq = d.sigma1 * d.sigma1;
     fs.s2sq = d.sigma2 * d.sigma2;
     fs.a1 = d.stretch_dir;
     fs.a2 = d.compression_dir;
     fs.t1 = d.stretch_dir;
     fs.t2 = d.compression_dir;
-    if (uv_space) {
+    if (uv_space != 0) {
         ruga_sym2 gi = ruga_inverse(ruga_first_fundamental_form(d.dPref_ds, d.dPref_dt));
         float p = dot(d.dPref_ds, d.stretch_dir), q = dot(d.dPref_dt, d.stretch_dir);
         fs.a1 = vector(gi.a * p + gi.b * q, gi.b * p + gi.c * q, 0);
@@ -62,7 +62,7 @@ ruga_furrow_strain ruga_furrow_setup(int enabled, float gain, ruga_deformation d
         float l = ruga_hypot(d.stretch_st[0], d.stretch_st[1]);
         fs.t1 = l > 0.0 ? vector(d.stretch_st[0], d.stretch_st[1], 0) / l : vector(1, 0, 0);
         fs.t2 = vector(-fs.t1[1], fs.t1[0], 0);
-        fs.on = fs.on && isfinite(fs.a1[0] + fs.a1[1] + fs.a2[0] + fs.a2[1]);
+        fs.on = int(fs.on != 0 && isfinite(fs.a1[0] + fs.a1[1] + fs.a2[0] + fs.a2[1]));
     }
     return fs;
 }
@@ -107,7 +107,7 @@ float ruga_furrow_step(ruga_furrow_strain fs, vector n, float edge, float x, flo
                        output float slope, output float depth)
 {
     depth = 1.0;
-    if (!fs.on)
+    if (fs.on == 0)
         return ruga_aastep_folded(edge, x, w, soft, shape, slope);
     depth = exp(-fs.gain * ruga_furrow_normal_strain(fs, n));
     float W = 1.0 / depth;

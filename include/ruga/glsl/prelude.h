@@ -97,9 +97,10 @@ float cbrt(float x) { return sign(x) * pow(abs(x), 1.0 / 3.0); }
 float fmod(float a, float b) { return a - b * trunc(a / b); }
 vec3 fmod(vec3 a, float b) { return a - b * trunc(a / b); }
 
-// OSL's noise("perlin", p, t), the one noise() the GLSL bodies call (as a vector: ruga/glsl/noise.h)
+// OSL's signed vector noise, the noise() the GLSL bodies call (ruga/glsl/noise.h): "perlin" or "snoise" (the same
+// noise in OSL) of (p, t), p or (x, y); the kind, a string, is dropped, the arguments pick the dimension.
 #include "ruga/glsl/noise.h"
-#define noise(kind, p, t) ruga_osl_perlin(p, t)
+#define noise(kind, ...) ruga_osl_perlin(__VA_ARGS__)
 
 // The shading point and its normal: set by the implementation from its position and normal inputs before it
 // calls a body (object space from the genglsl nodegraph; ruga bake --backend glsl passes world space, as OSL's P).

@@ -30,8 +30,10 @@ vector ruga_fbm3(point p, int octaves, float lacunarity, float gain, int seed, f
     float amp = 1.0, freq = 1.0, norm = 0.0;
     for (int k = 0; k < n; k++) {
         float keep = ruga_filter_gain(var, freq);
-        if (keep > 1e-4)
-            sum += (amp * keep) * (vector) noise("snoise", p * freq + ruga_fbm_offset(seed, k));
+        if (keep > 1e-4) {
+            vector v = noise("snoise", p * freq + ruga_fbm_offset(seed, k));  // the vector noise, by the assignment
+            sum += (amp * keep) * v;
+        }
         norm += amp;
         amp *= gain;
         freq *= lacunarity;
@@ -49,7 +51,7 @@ vector ruga_fbm2(point p, int octaves, float lacunarity, float gain, int seed, f
         float keep = ruga_filter_gain(var, freq);
         if (keep > 1e-4) {
             vector o = ruga_fbm_offset(seed, k);
-            vector v = (vector) noise("snoise", p[0] * freq + o[0], p[1] * freq + o[1]);
+            vector v = noise("snoise", p[0] * freq + o[0], p[1] * freq + o[1]);
             sum += (amp * keep) * vector(v[0], v[1], 0);
         }
         norm += amp;

@@ -102,7 +102,7 @@ float ruga_micro_cells(point q, vector dqx, vector dqy, int dims, float jitter, 
                        ruga_furrow_strain fs, output vector dcells, output float f0, output vector df0,
                        output float wdepth, output float wsum)
 {
-    int nearest = edges ? 2 : 4;
+    int nearest = edges != 0 ? 2 : 4;
     float f[4];
     vector fv[4];
     if (dims == 3)
@@ -114,15 +114,15 @@ float ruga_micro_cells(point q, vector dqx, vector dqy, int dims, float jitter, 
         g[k] = k < nearest ? ruga_metric_gradient(fv[k], f[k], metric, exponent) : vector(0);
         df[k] = vector(dot(g[k], dqx), dot(g[k], dqy), 0);
     }
-    f0 = junctions && !edges ? f[2] - f[0] : f[0];
-    df0 = junctions && !edges ? df[2] - df[0] : df[0];
+    f0 = junctions != 0 && edges == 0 ? f[2] - f[0] : f[0];
+    df0 = junctions != 0 && edges == 0 ? df[2] - df[0] : df[0];
     vector d21 = vector(0), d10, d31 = vector(0);
     float x10 = ruga_micro_furrow_x(measure, metric, f[1], f[0], fv[1], fv[0], g[1], g[0], df[1], df[0], d10);
     float s21 = 0.0, s10, s31 = 0.0;  // slopes of the steps; fw |(Dx x, Dy x)| is fw filterwidth(x)
     float D21 = 1.0, D10, D31 = 1.0;  // the furrows' depth factors (furrows.h)
     float d1d0 = ruga_furrow_step(fs, g[1] - g[0], sigma_t, x10, fw * length(d10), soft, shape, s10, D10);  // Eq. 6
     float d2d1 = 1.0, d3d1 = 1.0;
-    if (edges) {
+    if (edges != 0) {
         // the cells' edges alone (d2d1 = d3d1 = 1): no f2 or f3 was searched
     } else if (measure == RUGA_FURROW_DISTANCE) {  // continuous and smooth where p2 and p3 tie (RUGA_FURROW_* above)
         float span = max(0.5 * sigma_t, 1e-6), t = clamp((f[3] - f[2]) / span, 0.0, 1.0);
@@ -152,7 +152,7 @@ float ruga_micro_cells(point q, vector dqx, vector dqy, int dims, float jitter, 
     }
     wdepth = 0.0;
     wsum = 0.0;
-    if (fs.on) {
+    if (fs.on != 0) {
         wdepth = (1.0 - d2d1) * (D21 - 1.0) + (1.0 - d1d0) * (D10 - 1.0) + (1.0 - d3d1) * (D31 - 1.0);
         wsum = (1.0 - d2d1) + (1.0 - d1d0) + (1.0 - d3d1);
     }

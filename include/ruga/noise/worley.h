@@ -226,15 +226,15 @@ void ruga_worley3(point q, float jitter, int metric, float exponent, int seed, i
         if (ruga_metric_distance(vector(0, 0, gz), sm, exponent) >= ruga_worley_bound(f, nearest))
             continue;
         int hz = ruga_hash(int(cz + k) ^ hseed);
-        int knear = k == 0 || k == nk;
+        int knear = int(k == 0 || k == nk);
         for (int j = j0; j <= j1; j++) {
             float gy = ruga_worley_gap(q[1], cy + j + lo, cy + j + hi);
             if (ruga_metric_distance(vector(0, gy, gz), sm, exponent) >= ruga_worley_bound(f, nearest))
                 continue;
             int hyz = ruga_hash(int(cy + j) ^ hz);
-            int jknear = knear && (j == 0 || j == nj);
+            int jknear = int(knear != 0 && (j == 0 || j == nj));
             for (int i = i0; i <= i1; i++)
-                if (!(jknear && (i == 0 || i == ni)))
+                if (!(jknear != 0 && (i == 0 || i == ni)))
                     ruga_worley_visit3h(q, cx + i, cy + j, cz + k, hyz, lo, hi, J, sm, exponent, nearest, f, fv);
         }
     }
@@ -271,9 +271,9 @@ void ruga_worley2(point q, float jitter, int metric, float exponent, int seed, i
         float gy = ruga_worley_gap(q[1], cy + j + lo, cy + j + hi);
         if (ruga_metric_distance(vector(0, gy, 0), sm, exponent) >= ruga_worley_bound(f, nearest))
             continue;
-        int jnear = j == 0 || j == nj;
+        int jnear = int(j == 0 || j == nj);
         for (int i = i0; i <= i1; i++)
-            if (!(jnear && (i == 0 || i == ni)))
+            if (!(jnear != 0 && (i == 0 || i == ni)))
                 ruga_worley_visit2(q, cx + i, cy + j, lo, hi, J, sm, exponent, seed, nearest, f, fv);
     }
     if (metric == RUGA_METRIC_EUCLIDEAN)

@@ -16,7 +16,8 @@ included first and ``RUGA_GLSL`` defined: the prelude maps OSL's types and built
 include/ruga are the one source of both languages. The string literals that survive are the shader names the bodies
 pass along for their warnings (dropped in GLSL); they become 0, the int a string parameter is in GLSL (MaterialX's
 generator turns an enum string into its index). A string literal in a comparison would lose its meaning that way,
-and is refused.
+and is refused. An array's braced initializer (``float w[3] = { a, b, c };``, which GLSL 4.00 lacks) becomes the
+array constructor (``float w[3] = float[3](a, b, c);``).
 
 Why a nodegraph: GLSL has no P and N; MaterialX hands a GLSL function only its arguments. ND_<name> keeps the
 shader's interface, and its genglsl nodegraph feeds the internal node, whose nodedef adds ``position``, ``normal``
@@ -40,13 +41,15 @@ from ..site.glsl import GlslTarget
 from ..site.paths import INCLUDE_DIR
 
 #: the shaders whose bodies compile as GLSL (their headers keep to what ruga/glsl/prelude.h maps)
-GLSL_SHADERS = ("ruga_wrinkles",)
+GLSL_SHADERS = ("ruga_wrinkles", "ruga_microstructure")
 PRELUDE = "ruga/glsl/prelude.h"
 #: the internal node's inputs the nodegraph adds: name -> (MaterialX node, the space it is read in)
 GEOMETRY_INPUTS = {"position": ("position", "object"), "normal": ("normal", "object")}
 #: a string literal beside a comparison operator (refused: see the module doc)
 _COMPARED_STRING = re.compile(r'(==|!=)\s*"|"\s*(==|!=)')
 _STRING = re.compile(r'"(?:[^"\\\n]|\\.)*"')
+#: an array declared with a braced initializer (``float w[3] = { ... };``), which GLSL 4.00 writes as a constructor
+_ARRAY_INIT = re.compile(r"\b(\w+)\s+(\w+)\s*\[\s*(\d+)\s*\]\s*=\s*\{([^{};]*)\}\s*;")
 
 
 def ruga_cpp() -> str:
@@ -72,6 +75,7 @@ def preprocess(source: str, label: str) -> str:
         raise RugaError(f"{label}: a string literal is compared on line {line} of the expanded GLSL "
                         f"('{text.splitlines()[line - 1].strip()}'): GLSL has no strings; parse it with ruga_enum")
     text = _STRING.sub("0", text)
+    text = _ARRAY_INIT.sub(lambda m: f"{m[1]} {m[2]}[{m[3]}] = {m[1]}[{m[3]}]({m[4].strip()});", text)
     return "\n".join(line for line in text.splitlines() if line.strip()) + "\n"
 
 

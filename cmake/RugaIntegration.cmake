@@ -37,7 +37,7 @@ set(RUGA_MTLX_OUTPUTS "${RUGA_MTLX_DIR}/ruga/ruga_defs.mtlx" "${RUGA_MTLX_DIR}/r
 find_program(RUGA_CPP cpp)
 set(RUGA_GLSL_SHADERS "")
 if(RUGA_CPP)
-    set(RUGA_GLSL_SHADERS ruga_wrinkles)
+    set(RUGA_GLSL_SHADERS ruga_wrinkles ruga_microstructure)
 endif()
 file(GLOB_RECURSE _ruga_headers CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/include/ruga/*.h")
 foreach(_oso IN LISTS RUGA_SHADER_OBJECTS)

@@ -59,30 +59,31 @@ def test_validates_and_generated_osl_compiles(library):
     assert "mx_geompropvalue_vector(" in code and 'getattribute(geomprop' in code
 
 
-def test_genglsl_validates_and_compiles(library):
-    """ruga_wrinkles' genglsl nodegraph validates, and the GLSL MaterialX generates for it compiles and links
+@pytest.mark.parametrize("name", ["ruga_wrinkles", "ruga_microstructure"])
+def test_genglsl_validates_and_compiles(library, name):
+    """Each GLSL shader's genglsl nodegraph validates, and the GLSL MaterialX generates for it compiles and links
     (Mesa's software OpenGL under Xvfb here; skipped, with the reason, where no OpenGL exists)."""
     out, _, report = library
     skipped = [line for line in report.splitlines() if line.startswith("skipped: compiling the genglsl")]
     if skipped:
         pytest.skip(skipped[0])
     assert f"valid: {out}/ruga/genglsl/ruga_genglsl_impl.mtlx" in report
-    assert "compiled: genglsl shader for node ruga_wrinkles (GLSL 4.00, linked)" in report
-    code = (out / "ruga" / "genglsl" / "mx_ruga_wrinkles.glsl").read_text()
+    assert f"compiled: genglsl shader for node {name} (GLSL 4.00, linked)" in report
+    code = (out / "ruga" / "genglsl" / f"mx_{name}.glsl").read_text()
     # self-contained GLSL: the headers expanded, no include, no string
-    assert "#include" not in code and '"' not in code and "void ruga_wrinkles_shade(" in code
+    assert "#include" not in code and '"' not in code and f"void {name}_shade(" in code
     root = ET.parse(out / "ruga" / "genglsl" / "ruga_genglsl_impl.mtlx").getroot()
-    graph = root.find("nodegraph[@name='NG_ruga_wrinkles_genglsl']")
-    assert graph.get("nodedef") == "ND_ruga_wrinkles" and graph.get("target") == "genglsl"
+    graph = root.find(f"nodegraph[@name='NG_{name}_genglsl']")
+    assert graph.get("nodedef") == f"ND_{name}" and graph.get("target") == "genglsl"
     # the shading point and normal come from MaterialX's standard nodes, in object space
     for category in ("position", "normal"):
         node = graph.find(category)
         assert node.find("input[@name='space']").get("value") == "object"
-    internal = root.find("nodedef[@name='ND_ruga_wrinkles_genglsl']")
-    public = ET.parse(out / "ruga" / "ruga_defs.mtlx").getroot().find("nodedef[@name='ND_ruga_wrinkles']")
+    internal = root.find(f"nodedef[@name='ND_{name}_genglsl']")
+    public = ET.parse(out / "ruga" / "ruga_defs.mtlx").getroot().find(f"nodedef[@name='ND_{name}']")
     names = [e.get("name") for e in public.findall("input")]
     assert [e.get("name") for e in internal.findall("input")] == names + ["position", "normal", "bake_footprint"]
-    body = graph.find("ruga_wrinkles_genglsl")
+    body = graph.find(f"{name}_genglsl")
     assert {e.get("name"): e.get("interfacename") for e in body.findall("input") if e.get("interfacename")} == \
         {n: n for n in names}
 

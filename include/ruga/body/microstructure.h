@@ -336,7 +336,8 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
         os.rc *= os.rc;
     os.soft_pore = 2.0 * os.rc * os.profile;
     os.pores = int(po.pore_depth > 0.0);
-    os.fine_edges = ruga_enum("ruga_microstructure", "fine_furrows", cl.fine_furrows, "cells", "edges", "", "", "");
+    os.fine_edges = int(ruga_enum("ruga_microstructure", "fine_furrows", cl.fine_furrows, "edges", "cells", "", "",
+                                  "") == 0);
 
     // The primary lines along the region's: the first octave's domain compressed along Direction by
     // 1/cell_anisotropy, a constant linear map M = I - (1 - 1/a) d d^T, so its cells (and the pores in them) are

@@ -111,11 +111,25 @@ vec3 N;
 vec2 ruga_dx_basis = vec2(1.0, 0.0);
 vec2 ruga_dy_basis = vec2(0.0, 1.0);
 
+// The tangent pair (t, b) Cycles rebuilds its compact differentials on (differential_from_compact's
+// make_orthonormals: t along (1, 1, 1) x n, or (-1, 1, 1) x n where n's components are all equal, b = n x t;
+// measured on a bake of Dx(P) by bpy's Cycles).
+void ruga_cycles_orthonormals(vec3 n, inout vec3 t, inout vec3 b)
+{
+    if (n.x != n.y || n.x != n.z)
+        t = vec3(n.z - n.y, n.x - n.z, n.y - n.x);
+    else
+        t = vec3(n.z - n.y, n.x + n.z, -n.y - n.x);
+    t = normalize(t);
+    b = cross(n, t);
+}
+
 // The footprint of a Cycles bake, for a UV-space draw to filter as the OSL bake does: Cycles hands a baked shader
-// an isotropic footprint on the surface, Dx(P) and Dy(P) orthonormal tangents of length r = (|dP/dx| + |dP/dy|)
-// / 4 for the pixel steps of the UV image (half of the mean pixel step), and every other derivative follows
+// an isotropic footprint on the surface, Dx(P) and Dy(P) = r t1 and r t2 for r = (|dP/dx| + |dP/dy|) / 4 over the
+// pixel steps of the UV image (half of the mean pixel step) and t1, t2 its make_orthonormals of the geometric
+// normal Ng (ruga_cycles_orthonormals; Ng here faces the shading normal N), and every other derivative follows
 // through the surface. Here Dx steps the screen offset a with [dFdx(P) dFdy(P)] a = r t1 (least squares), Dy
-// likewise along t2, t1 and t2 orthonormal in the triangle's plane; a degenerate triangle keeps the screen axes.
+// likewise along t2; a degenerate triangle keeps the screen axes.
 void ruga_bake_footprint()
 {
     vec3 px = dFdx(P), py = dFdy(P);
@@ -125,8 +139,11 @@ void ruga_bake_footprint()
     if (!(det > 0.0) || !(dot(n, n) > 0.0))
         return;
     float r = 0.25 * (sqrt(g00) + sqrt(g11));
-    vec3 t1 = px / sqrt(g00);
-    vec3 t2 = normalize(cross(n, t1));
+    vec3 ng = normalize(n);
+    if (dot(ng, N) < 0.0)
+        ng = -ng;
+    vec3 t1 = vec3(0.0), t2 = vec3(0.0);
+    ruga_cycles_orthonormals(ng, t1, t2);
     vec2 a = vec2(dot(px, t1), dot(py, t1)) * r, b = vec2(dot(px, t2), dot(py, t2)) * r;
     ruga_dx_basis = vec2(g11 * a.x - g01 * a.y, g00 * a.y - g01 * a.x) / det;
     ruga_dy_basis = vec2(g11 * b.x - g01 * b.y, g00 * b.y - g01 * b.x) / det;

@@ -313,6 +313,18 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
         qd = q + dis.distortion * w;
     }
     vector dqdx = Dx(qd), dqdy = Dy(qd);  // the warp's Jacobian included (OSL differentiates the fBm)
+#ifdef RUGA_GLSL  // the fBm's derivatives along Dx(q) and Dy(q) (ruga_fbm_derivative), not across the pixel quad
+    if (dis.distortion > 0.0 && dis.distortion_octaves > 0) {
+        float ds = max(dis.distortion_scale, 1e-3);
+        float var = RUGA_BOX_VARIANCE * (footprint * ds) * (footprint * ds);
+        dqdx = dqx + dis.distortion * ruga_fbm_derivative(q * ds, dqx * ds, dims, dis.distortion_octaves,
+                                                          dis.distortion_lacunarity, dis.distortion_gain, cl.seed,
+                                                          var);
+        dqdy = dqy + dis.distortion * ruga_fbm_derivative(q * ds, dqy * ds, dims, dis.distortion_octaves,
+                                                          dis.distortion_lacunarity, dis.distortion_gain, cl.seed,
+                                                          var);
+    }
+#endif
 
     // Eq. 6 per octave, in a multiplicative cascade (ruga_micro_octave), one call per octave.
     ruga_micro_octave_setup os;

@@ -61,4 +61,19 @@ vector ruga_fbm2(point p, int octaves, float lacunarity, float gain, int seed, f
     return norm > 0.0 ? sum / norm : vector(0);
 }
 
+#ifdef RUGA_GLSL
+// GLSL's Dx and Dy are finite differences over the pixel quad, where OSL differentiates the fBm exactly: the fBm's
+// derivative along the step dp (noise units), by central differences a fraction of the step apart.
+vector ruga_fbm_derivative(point p, vector dp, int dims, int octaves, float lacunarity, float gain, int seed,
+                           float var)
+{
+    float h = 0.125;
+    vector a = dims == 2 ? ruga_fbm2(p + h * dp, octaves, lacunarity, gain, seed, var)
+                         : ruga_fbm3(p + h * dp, octaves, lacunarity, gain, seed, var);
+    vector b = dims == 2 ? ruga_fbm2(p - h * dp, octaves, lacunarity, gain, seed, var)
+                         : ruga_fbm3(p - h * dp, octaves, lacunarity, gain, seed, var);
+    return (a - b) / (2.0 * h);
+}
+#endif
+
 #endif  // RUGA_NOISE_FBM_H

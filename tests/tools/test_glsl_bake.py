@@ -14,6 +14,14 @@ OSL pattern. Per output, over the pixels both backends cover:
   stays within 0.5 degree everywhere: the elbow is baked with it too);
 - the covered pixels agree but for a few on the charts' edges.
 
+ruga_microstructure likewise, on the planes at rest, compressed and stretched and the elbow, high and low
+(filtered: the finer octaves and the contrast noise fade to their means), with the defaults and with the options
+that take other code (the domain distortion's 3D and 2D vector noise, the uv space, other metrics, U furrows,
+every octave's full cells, pores at the junctions, the difference measure): height and cells within 1 % of the
+OSL output's standard deviation (rms), roughness likewise (each compared with its rms where the OSL output is
+uniform: fully filtered, the height and cells are their means), bump_normal within 0.5 degree off the charts'
+edges.
+
 And the public node's genglsl nodegraph, rendered through a camera as a real-time viewer would (screen
 derivatives), gives the compressed plane the OSL bake's strain. Every reference is an OSL bake of the same
 command; nothing here is a stored GLSL output. Skipped, saying why,
@@ -64,14 +72,36 @@ CASES = [
 ]
 
 
-def _bake(tmp_path, backend: str, scene: str, res: int, extra: tuple[str, ...]) -> dict[str, np.ndarray]:
+#: ruga_microstructure's outputs compared, and its cases (scene, resolution, extra arguments): the elbow at frame 25
+MICRO_OUTPUTS = ("height", "roughness", "cells", "bump_normal")
+_ELBOW = ("--frame", "25")
+_DISTORTED = ("--param", "distortion=0.5", "--param", "distortion_octaves=3")
+MICRO_CASES = [
+    ("plane_rest", 96, ()),
+    ("plane_uniaxial_compress", 96, ()),
+    ("plane_uniaxial_stretch", 96, ()),
+    ("elbow", 96, _ELBOW),
+    ("plane_uniaxial_compress", 12, ()),
+    ("elbow", 12, _ELBOW),
+    ("plane_uniaxial_compress", 64, _DISTORTED),
+    ("elbow", 12, _ELBOW + _DISTORTED),
+    ("elbow", 64, _ELBOW + ("--param", "distortion=0.3", "--param", "noise_space=uv", "--param", "metric=manhattan",
+                            "--param", "furrow_shape=U")),
+    ("elbow", 64, _ELBOW + ("--param", "fine_furrows=cells", "--param", "pore_placement=junctions",
+                            "--param", "cell_octaves=3", "--param", "furrow_measure=difference",
+                            "--param", "distortion=0.4")),
+]
+
+
+def _bake(tmp_path, backend: str, scene: str, res: int, extra: tuple[str, ...], shader: str = "ruga_wrinkles",
+          outputs: tuple[str, ...] = OUTPUTS) -> dict[str, np.ndarray]:
     outs = []
-    for o in OUTPUTS:
+    for o in outputs:
         outs += ["-o", f"{o}={tmp_path}/{backend}_{o}.exr"]
-    proc = ruga("bake", "--backend", backend, "--shader", "ruga_wrinkles", scene, "--res", str(res), str(res),
+    proc = ruga("bake", "--backend", backend, "--shader", shader, scene, "--res", str(res), str(res),
                 *extra, *outs)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    return {o: read_exr(f"{tmp_path}/{backend}_{o}.exr").astype(np.float64) for o in OUTPUTS}
+    return {o: read_exr(f"{tmp_path}/{backend}_{o}.exr").astype(np.float64) for o in outputs}
 
 
 def _angle(a: np.ndarray, b: np.ndarray, signless: bool = False) -> np.ndarray:
@@ -88,22 +118,34 @@ def _interior(mask: np.ndarray) -> np.ndarray:
     return np.all([m[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] for dy in (-1, 0, 1) for dx in (-1, 0, 1)], axis=0)
 
 
-@pytest.mark.parametrize("scene, res, extra", CASES, ids=[f"{s}-{r}" + ("-params" if e[2:] else "")
-                                                           for s, r, e in CASES])
-def test_glsl_bake_matches_osl(tmp_path, scene, res, extra):
-    osl = _bake(tmp_path, "osl", scene, res, extra)
-    glsl = _bake(tmp_path, "glsl", scene, res, extra)
+def _covered(osl: dict[str, np.ndarray], glsl: dict[str, np.ndarray], res: int) -> np.ndarray:
+    """The pixels both backends cover (checked to be most of the image and the same but for a few edge pixels)."""
     cov_osl = np.abs(osl["bump_normal"]).sum(-1) > 0
     cov_glsl = np.abs(glsl["bump_normal"]).sum(-1) > 0
     both = cov_osl & cov_glsl
     assert both.sum() > 0.2 * res * res
     assert (cov_osl ^ cov_glsl).sum() <= max(4, 0.002 * cov_osl.sum()), "covered pixels differ beyond the edges"
+    return both
 
-    h_osl, h_glsl = osl["height"][..., 0], glsl["height"][..., 0]
-    sd = h_osl[both].std()
-    assert sd > 0, "the OSL bake has no folds: nothing is compared"
-    rms = np.sqrt(np.mean((h_glsl - h_osl)[both] ** 2))
-    assert rms <= 0.01 * sd, f"height: rms {rms:.3g} = {100 * rms / sd:.3f} % of the OSL sd {sd:.3g}"
+
+def _check_spread(name: str, osl: np.ndarray, glsl: np.ndarray, both: np.ndarray, uniform_ok: bool = False) -> None:
+    """An output's rms difference within 1 % of the OSL output's standard deviation (of its rms where the OSL
+    output is uniform, its sd below 1e-5 of its rms: float rounding, and ``uniform_ok``)."""
+    ref, got = osl[..., 0][both], glsl[..., 0][both]
+    sd = ref.std()
+    scale = sd if sd > 1e-5 * np.sqrt(np.mean(ref ** 2)) or not uniform_ok else np.sqrt(np.mean(ref ** 2))
+    assert scale > 0, f"the OSL {name} is uniform: nothing is compared"
+    rms = np.sqrt(np.mean((got - ref) ** 2))
+    assert rms <= 0.01 * scale, f"{name}: rms {rms:.3g} = {100 * rms / scale:.3f} % of the OSL spread {scale:.3g}"
+
+
+@pytest.mark.parametrize("scene, res, extra", CASES, ids=[f"{s}-{r}" + ("-params" if e[2:] else "")
+                                                           for s, r, e in CASES])
+def test_glsl_bake_matches_osl(tmp_path, scene, res, extra):
+    osl = _bake(tmp_path, "osl", scene, res, extra)
+    glsl = _bake(tmp_path, "glsl", scene, res, extra)
+    both = _covered(osl, glsl, res)
+    _check_spread("height", osl["height"], glsl["height"], both)
 
     w_osl, w_glsl = osl["wrinkle_amount"][..., 0], glsl["wrinkle_amount"][..., 0]
     scale = np.sqrt(np.mean(w_osl[both] ** 2))
@@ -124,10 +166,26 @@ def test_glsl_bake_matches_osl(tmp_path, scene, res, extra):
         assert np.mean(ang > 0.5) <= 0.001 and ang.max() <= 2.0, report
 
 
+@pytest.mark.parametrize("scene, res, extra", MICRO_CASES,
+                         ids=[f"{s}-{r}" + (f"-params{i}" if e[2:] else "") for i, (s, r, e) in enumerate(MICRO_CASES)])
+def test_glsl_microstructure_matches_osl(tmp_path, scene, res, extra):
+    osl = _bake(tmp_path, "osl", scene, res, extra, "ruga_microstructure", MICRO_OUTPUTS)
+    glsl = _bake(tmp_path, "glsl", scene, res, extra, "ruga_microstructure", MICRO_OUTPUTS)
+    both = _covered(osl, glsl, res)
+    assert max(osl[o][..., 0][both].std() for o in ("height", "roughness")) > 0, "the OSL bake is uniform"
+    for o in ("height", "cells", "roughness"):  # fully filtered (low resolution), height and cells are uniform
+        _check_spread(o, osl[o], glsl[o], both, uniform_ok=True)
+    ang = _angle(osl["bump_normal"], glsl["bump_normal"])[_interior(both)]
+    assert ang.max() <= 0.5, f"bump_normal: {ang.max():.3f} degrees apart"
+
+
 def test_glsl_backend_refuses_what_it_does_not_do(tmp_path):
-    proc = ruga("bake", "--backend", "glsl", "--shader", "ruga_microstructure", "plane_uniaxial_compress",
+    proc = ruga("bake", "--backend", "glsl", "--shader", "ruga_wrinklemaps", "plane_uniaxial_compress",
                 "-o", f"height={tmp_path}/h.exr")
     assert proc.returncode != 0 and "no genglsl implementation" in proc.stderr
+    proc = ruga("bake", "--backend", "glsl", "--shader", "ruga_microstructure", "plane_uniaxial_compress",
+                "--no-param-check", "--param", f"height_map={tmp_path}/none.exr", "-o", f"height={tmp_path}/h.exr")
+    assert proc.returncode != 0 and "a file name is read by the OSL backend only" in proc.stderr
     proc = ruga("bake", "--backend", "glsl", "--shader", "ruga_wrinkles", "plane_uniaxial_compress",
                 "--udim", "auto", "-o", f"height={tmp_path}/h_<UDIM>.exr")
     assert proc.returncode != 0 and "--udim is not supported" in proc.stderr

@@ -9,8 +9,8 @@ rest position (object space times the object's mean scale, the OSL binding's ana
 own (``rugakit.render.glsluv``, the PyPI MaterialX wheel) draws every output over UV space; this one writes the
 EXRs, with the OSL backend's metadata and ``ruga:backend = glsl``.
 
-Refused, saying so: --frames, --udim, --scheduler and --png, the coverage output, and per-vertex
-primvars bound to inputs (region masks, the per-vertex strain).
+Refused, saying so: --frames, --udim, --scheduler and --png, the coverage output, per-vertex primvars bound to
+inputs (region masks, the per-vertex strain) and a texture by file name (ruga_microstructure's height_map).
 """
 
 from __future__ import annotations
@@ -41,9 +41,13 @@ def check_glsl_job(shader: str, outputs: list[tuple[str, str]], options: dict[st
     for flag, value in options.items():
         if value:
             raise RugaError(f"--backend glsl bakes one frame into one tile: {flag} is not supported with it")
-    if not os.path.isfile(os.path.join(library_dir(), "genglsl", f"mx_{shader}.glsl")):
+    gen = os.path.join(library_dir(), "genglsl")
+    if not os.path.isfile(os.path.join(gen, f"mx_{shader}.glsl")):
+        have = sorted(f[3:-5] for f in os.listdir(gen) if f.startswith("mx_") and f.endswith(".glsl")) \
+            if os.path.isdir(gen) else []
         raise RugaError(f"--backend glsl: {shader} has no genglsl implementation in {library_dir()} (GLSL "
-                        "implementations exist for ruga_wrinkles; run 'cmake --build build' to write them)")
+                        f"implementations there: {', '.join(have) or 'none'}; run 'cmake --build build' to write "
+                        "them)")
     for name, _ in outputs:
         if name == "coverage":
             raise RugaError("--backend glsl: the coverage output is not supported (uncovered pixels are 0)")

@@ -117,8 +117,14 @@ def _geometry(doc: Any, node: Any) -> None:
 
 def _uniform_value(mx: Any, port: Any, value: Any) -> Any:
     """A MaterialX Value for an input's uniform, written with all of a float's digits: an enum string as its
-    option index (as the generator makes it), numbers and vectors as their own type."""
+    option index (as the generator makes it), an empty file name as 0 (a non-empty one is refused), numbers and
+    vectors as their own type."""
     kind = port.getType()
+    if kind == "string" and not port.getAttribute("enum"):
+        if value:
+            raise RugaError(f"{port.getName()} = {value!r}: a file name is read by the OSL backend only (the GLSL "
+                            "implementation has no texture lookup by name); leave it empty with --backend glsl")
+        return mx.Value.createValueFromStrings("0", "integer")
     if kind == "string":
         options = port.getAttribute("enum").split(",")
         if value not in options:

@@ -22,8 +22,12 @@ def test_osl_types_and_builtins_map_onto_glsl():
                       "probe")
     assert "void f(vec3 p, inout vec3 v, inout float d)" in code
     assert "dFdx(p)" in code and "abs(atan(p[1], p[0]))" in code
-    assert "int ruga_hash(int x)" in code  # the headers come in expanded
-    assert "#include" not in code and "#define" not in code
+    assert "int ruga_hash(int x)" in code  # the headers come in expanded, each inside its include guard
+    assert "#include" not in code
+    assert "#ifndef RUGA_GLSL_ONCE_RUGA_CORE_HASH_H\n#define RUGA_GLSL_ONCE_RUGA_CORE_HASH_H\n" in code
+    defines = [line for line in code.splitlines() if line.startswith("#define")]
+    assert defines and all(line.startswith("#define RUGA_GLSL_ONCE_") for line in defines)
+    assert code.count("#ifndef") == code.count("#endif")
 
 
 def test_strings_passed_along_become_zero_and_enums_their_index():

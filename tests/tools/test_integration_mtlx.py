@@ -88,6 +88,16 @@ def test_genglsl_validates_and_compiles(library, name):
         {n: n for n in names}
 
 
+def test_genglsl_network_compiles(library):
+    """ruga_wrinkles feeding ruga_microstructure through the network's links, as GLSL: one program holds both
+    function files (their shared headers once, by their include guards), and it compiles and links."""
+    _, _, report = library
+    skipped = [line for line in report.splitlines() if line.startswith("skipped: compiling the genglsl")]
+    if skipped:
+        pytest.skip(skipped[0])
+    assert "compiled: genglsl network ruga_wrinkles -> ruga_microstructure (GLSL 4.00, linked)" in report
+
+
 def test_nodedefs_follow_the_compiled_interfaces(library):
     out, _, _ = library
     root = ET.parse(out / "ruga" / "ruga_defs.mtlx").getroot()

@@ -13,9 +13,10 @@ Written beside genosl (``<out>/ruga/genglsl/``)::
 The source is the genosl wrapper (``mtlx.function_source(info, glsl=True)``, passed in as ``wrapper``: OSL text over
 the body's ``<NAME>_SHADE()`` macro) run through the C preprocessor (``cpp -P``) with ``ruga/glsl/prelude.h``
 included first and ``RUGA_GLSL`` defined: the prelude maps OSL's types and builtins onto GLSL, so the headers in
-include/ruga are the one source of both languages. The string literals that survive are the shader names the bodies
-pass along for their warnings (dropped in GLSL); they become 0, the int a string parameter is in GLSL (MaterialX's
-generator turns an enum string into its index). A string literal in a comparison would lose its meaning that way,
+include/ruga are the one source of both languages. Each header's expansion keeps an include guard (``#ifndef
+RUGA_GLSL_ONCE_<path>``), so the function files of several nodes share one program (a network). The string
+literals that survive are the shader names the bodies pass along for their warnings (dropped in GLSL); they become
+0, the int a string parameter is in GLSL (MaterialX's generator turns an enum string into its index). A string literal in a comparison would lose its meaning that way,
 and is refused. An array's braced initializer (``float w[3] = { a, b, c };``, which GLSL 4.00 lacks) becomes the
 array constructor (``float w[3] = float[3](a, b, c);``).
 
@@ -50,6 +51,8 @@ _COMPARED_STRING = re.compile(r'(==|!=)\s*"|"\s*(==|!=)')
 _STRING = re.compile(r'"(?:[^"\\\n]|\\.)*"')
 #: an array declared with a braced initializer (``float w[3] = { ... };``), which GLSL 4.00 writes as a constructor
 _ARRAY_INIT = re.compile(r"\b(\w+)\s+(\w+)\s*\[\s*(\d+)\s*\]\s*=\s*\{([^{};]*)\}\s*;")
+#: a line marker of cpp's output: the file and the flags (1: entering it, 2: returning to it)
+_LINE_MARKER = re.compile(r'^# \d+ "([^"]*)"((?: \d)*)\s*$')
 #: a ruga_enum call (core/enum.h) in a header: its shader (a literal, or a variable for any shader), its
 #: parameter and its five options
 _ENUM_CALL = re.compile(r'ruga_enum\(\s*(\w+|"\w+")\s*,\s*"(\w+)"\s*,\s*[^,]+,\s*'
@@ -65,14 +68,42 @@ def ruga_cpp() -> str:
     return path
 
 
+def _guard(path: str) -> str:
+    """The GLSL include guard of a header's expansion: RUGA_GLSL_ONCE_ and its path under include/."""
+    rel = os.path.relpath(path, INCLUDE_DIR)
+    return "RUGA_GLSL_ONCE_" + re.sub(r"\W", "_", rel).upper()
+
+
+def _guarded(expanded: str) -> str:
+    """cpp's output with line markers -> the text with each header's expansion inside a GLSL include guard, so
+    that two function files (each self-contained) can share one program: MaterialX pastes every node's file into
+    the shader, and the second copy of a shared header is then skipped."""
+    out, stack = [], []
+    for line in expanded.splitlines():
+        m = _LINE_MARKER.match(line)
+        if m is None:
+            out.append(line)
+            continue
+        path, flags = m[1], m[2].split()
+        if "1" in flags and not path.startswith("<"):
+            out += [f"#ifndef {_guard(path)}", f"#define {_guard(path)}"]
+            stack.append(path)
+        elif "2" in flags:
+            while stack and stack[-1] != path:
+                stack.pop()
+                out.append("#endif")
+    out += ["#endif"] * len(stack)
+    return "\n".join(out) + "\n"
+
+
 def preprocess(source: str, label: str) -> str:
-    """OSL text over the Ruga headers -> GLSL: expand it with the prelude first (see the module doc), check it
-    and turn the surviving string literals into 0."""
-    proc = subprocess.run([ruga_cpp(), "-P", "-undef", "-nostdinc", "-DRUGA_GLSL=1", "-I", INCLUDE_DIR,
+    """OSL text over the Ruga headers -> GLSL: expand it with the prelude first (see the module doc), each header's
+    expansion inside an include guard, check it and turn the surviving string literals into 0."""
+    proc = subprocess.run([ruga_cpp(), "-undef", "-nostdinc", "-DRUGA_GLSL=1", "-I", INCLUDE_DIR,
                            "-include", PRELUDE, "-"], input=source, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RugaError(f"{label}: the C preprocessor failed: {proc.stderr.strip()}")
-    text = proc.stdout
+    text = _guarded(proc.stdout)
     compared = _COMPARED_STRING.search(text)
     if compared:
         line = text[:compared.start()].count("\n") + 1
@@ -214,10 +245,32 @@ def _node_output(mx: Any, libs: Any, name: str) -> tuple[Any, Any]:
     return doc, out
 
 
-def check_glsl(lib: str, names: list[str]) -> list[str]:
+def _check_network(target: Any, network: Callable[[Any, Any], tuple[Any, list[tuple[Any, Any]]]],
+                   names: list[str]) -> str:
+    """The GLSL nodes layered as a beauty network (``network(mx, libs)``: the document and its (node, interface)
+    pairs, later nodes fed by earlier ones through contract.network's links), the last node's height generated,
+    compiled and linked: the report line. Its GLSL must call every node's function."""
+    doc, nodes = network(target.m["mx"], target.libs)
+    ok, msg = doc.validate()
+    if not ok:
+        raise RugaError(f"the GLSL network document ({' -> '.join(names)}) does not validate: {msg.strip()}")
+    last = nodes[-1][0]
+    out = doc.addOutput("network_height", "float")
+    out.setNodeName(last.getName())
+    out.setOutputString("height")
+    code = target.compile(out, "ruga_network_glsl").getSourceCode("pixel")
+    missing = [n for n in names if f"mx_{n}(" not in code]
+    if missing:
+        raise RugaError(f"the GLSL of the network does not call {', '.join(missing)}: the links were not followed")
+    return f"compiled: genglsl network {' -> '.join(names)} (GLSL 4.00, linked)"
+
+
+def check_glsl(lib: str, names: list[str],
+               network: Callable[[Any, Any], tuple[Any, list[tuple[Any, Any]]]] | None = None) -> list[str]:
     """Validate the genglsl document over the standard libraries and ND_<name>, generate GLSL for each GLSL
     node with MaterialX's GlslShaderGenerator and compile and link it (an OpenGL context: Mesa under Xvfb where no
-    display is set); return report lines. Without OpenGL the compile is skipped, saying why."""
+    display is set), and, given ``network`` (see _check_network) and more than one GLSL node, the nodes layered;
+    return report lines. Without OpenGL the compile is skipped, saying why."""
     glsl_names = [n for n in names if n in GLSL_SHADERS]
     if not glsl_names:
         return []
@@ -243,4 +296,6 @@ def check_glsl(lib: str, names: list[str]) -> list[str]:
             doc, out = _node_output(target.m["mx"], target.libs, name)
             target.compile(out, f"mx_{name}_glsl")
             report.append(f"compiled: genglsl shader for node {name} (GLSL 4.00, linked)")
+        if network is not None and len(glsl_names) > 1:
+            report.append(_check_network(target, network, glsl_names))
     return report

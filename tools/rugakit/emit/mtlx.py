@@ -62,7 +62,7 @@ from ..io.atomic import atomic_output
 from ..site.bpyenv import ensure_bpy_site
 from ..site.errors import RugaError
 from ..site.paths import INCLUDE_DIR, REPO_ROOT, RUGA_COMMAND, available_shaders, build_dir
-from .glsl import add_implementation, build_glsl, check_glsl
+from .glsl import GLSL_SHADERS, add_implementation, build_glsl, check_glsl
 
 LIBRARY = "ruga"
 #: OSL type -> MaterialX type
@@ -431,7 +431,8 @@ def check_library(out_dir: str, data: dict[str, Any], keep: str | None = None) -
         genosl_include = _staged_genosl_include(mx, search, work)
         # one shader per node, all its outputs (the last node pulls the whole layered network)
         report += [_compile_generated(gen, ctx, node, work, lib, genosl_include) for node, _info in nodes]
-    return report + check_glsl(lib, names)
+    glsl_shaders = [i for i in shaders if i["name"] in GLSL_SHADERS]  # network order, as the genosl network
+    return report + check_glsl(lib, names, lambda mx_, libs_: _layered_document(mx_, libs_, glsl_shaders))
 
 
 def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:

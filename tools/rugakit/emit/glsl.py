@@ -11,14 +11,15 @@ Written beside genosl (``<out>/ruga/genglsl/``)::
     mx_<name>.glsl           the function, self-contained GLSL 4.00 (no #include)
 
 The source is the genosl wrapper (``mtlx.function_source(info, glsl=True)``, passed in as ``wrapper``: OSL text over
-the body's ``<NAME>_SHADE()`` macro) run through the C preprocessor (``cpp -P``) with ``ruga/glsl/prelude.h``
+the body's ``<NAME>_SHADE()`` macro) run through the C preprocessor (``cpp``) with ``ruga/glsl/prelude.h``
 included first and ``RUGA_GLSL`` defined: the prelude maps OSL's types and builtins onto GLSL, so the headers in
 include/ruga are the one source of both languages. Each header's expansion keeps an include guard (``#ifndef
 RUGA_GLSL_ONCE_<path>``), so the function files of several nodes share one program (a network). The string
 literals that survive are the shader names the bodies pass along for their warnings (dropped in GLSL); they become
-0, the int a string parameter is in GLSL (MaterialX's generator turns an enum string into its index). A string literal in a comparison would lose its meaning that way,
-and is refused. An array's braced initializer (``float w[3] = { a, b, c };``, which GLSL 4.00 lacks) becomes the
-array constructor (``float w[3] = float[3](a, b, c);``).
+0, the int a string parameter is in GLSL (MaterialX's generator turns an enum string into its index). A string
+literal in a comparison would lose its meaning that way, and is refused; so is a header whose ruga_enum lists a
+popup's options in another order than its metadata. An array's braced initializer (``float w[3] = { a, b, c };``,
+which GLSL 4.00 lacks) becomes the array constructor (``float w[3] = float[3](a, b, c);``).
 
 Why a nodegraph: GLSL has no P and N; MaterialX hands a GLSL function only its arguments. ND_<name> keeps the
 shader's interface, and its genglsl nodegraph feeds the internal node, whose nodedef adds ``position``, ``normal``

@@ -97,9 +97,10 @@ float cbrt(float x) { return sign(x) * pow(abs(x), 1.0 / 3.0); }
 float fmod(float a, float b) { return a - b * trunc(a / b); }
 vec3 fmod(vec3 a, float b) { return a - b * trunc(a / b); }
 
-// OSL's noise("perlin", p, t), the one noise() the GLSL bodies call (as a vector: ruga/glsl/noise.h)
+// OSL's signed vector noise, the noise() the GLSL bodies call (ruga/glsl/noise.h): "perlin" or "snoise" (the same
+// noise in OSL) of (p, t), p or (x, y); the kind, a string, is dropped, the arguments pick the dimension.
 #include "ruga/glsl/noise.h"
-#define noise(kind, p, t) ruga_osl_perlin(p, t)
+#define noise(kind, ...) ruga_osl_perlin(__VA_ARGS__)
 
 // The shading point and its normal: set by the implementation from its position and normal inputs before it
 // calls a body (object space from the genglsl nodegraph; ruga bake --backend glsl passes world space, as OSL's P).
@@ -110,11 +111,25 @@ vec3 N;
 vec2 ruga_dx_basis = vec2(1.0, 0.0);
 vec2 ruga_dy_basis = vec2(0.0, 1.0);
 
+// The tangent pair (t, b) Cycles rebuilds its compact differentials on (differential_from_compact's
+// make_orthonormals: t along (1, 1, 1) x n, or (-1, 1, 1) x n where n's components are all equal, b = n x t;
+// measured on a bake of Dx(P) by bpy's Cycles).
+void ruga_cycles_orthonormals(vec3 n, inout vec3 t, inout vec3 b)
+{
+    if (n.x != n.y || n.x != n.z)
+        t = vec3(n.z - n.y, n.x - n.z, n.y - n.x);
+    else
+        t = vec3(n.z - n.y, n.x + n.z, -n.y - n.x);
+    t = normalize(t);
+    b = cross(n, t);
+}
+
 // The footprint of a Cycles bake, for a UV-space draw to filter as the OSL bake does: Cycles hands a baked shader
-// an isotropic footprint on the surface, Dx(P) and Dy(P) orthonormal tangents of length r = (|dP/dx| + |dP/dy|)
-// / 4 for the pixel steps of the UV image (half of the mean pixel step), and every other derivative follows
+// an isotropic footprint on the surface, Dx(P) and Dy(P) = r t1 and r t2 for r = (|dP/dx| + |dP/dy|) / 4 over the
+// pixel steps of the UV image (half of the mean pixel step) and t1, t2 its make_orthonormals of the geometric
+// normal Ng (ruga_cycles_orthonormals; Ng here faces the shading normal N), and every other derivative follows
 // through the surface. Here Dx steps the screen offset a with [dFdx(P) dFdy(P)] a = r t1 (least squares), Dy
-// likewise along t2, t1 and t2 orthonormal in the triangle's plane; a degenerate triangle keeps the screen axes.
+// likewise along t2; a degenerate triangle keeps the screen axes.
 void ruga_bake_footprint()
 {
     vec3 px = dFdx(P), py = dFdy(P);
@@ -124,8 +139,11 @@ void ruga_bake_footprint()
     if (!(det > 0.0) || !(dot(n, n) > 0.0))
         return;
     float r = 0.25 * (sqrt(g00) + sqrt(g11));
-    vec3 t1 = px / sqrt(g00);
-    vec3 t2 = normalize(cross(n, t1));
+    vec3 ng = normalize(n);
+    if (dot(ng, N) < 0.0)
+        ng = -ng;
+    vec3 t1 = vec3(0.0), t2 = vec3(0.0);
+    ruga_cycles_orthonormals(ng, t1, t2);
     vec2 a = vec2(dot(px, t1), dot(py, t1)) * r, b = vec2(dot(px, t2), dot(py, t2)) * r;
     ruga_dx_basis = vec2(g11 * a.x - g01 * a.y, g00 * a.y - g01 * a.x) / det;
     ruga_dy_basis = vec2(g11 * b.x - g01 * b.y, g00 * b.y - g01 * b.x) / det;

@@ -30,8 +30,10 @@ vector ruga_fbm3(point p, int octaves, float lacunarity, float gain, int seed, f
     float amp = 1.0, freq = 1.0, norm = 0.0;
     for (int k = 0; k < n; k++) {
         float keep = ruga_filter_gain(var, freq);
-        if (keep > 1e-4)
-            sum += (amp * keep) * (vector) noise("snoise", p * freq + ruga_fbm_offset(seed, k));
+        if (keep > 1e-4) {
+            vector v = noise("snoise", p * freq + ruga_fbm_offset(seed, k));  // the vector noise, by the assignment
+            sum += (amp * keep) * v;
+        }
         norm += amp;
         amp *= gain;
         freq *= lacunarity;
@@ -49,7 +51,7 @@ vector ruga_fbm2(point p, int octaves, float lacunarity, float gain, int seed, f
         float keep = ruga_filter_gain(var, freq);
         if (keep > 1e-4) {
             vector o = ruga_fbm_offset(seed, k);
-            vector v = (vector) noise("snoise", p[0] * freq + o[0], p[1] * freq + o[1]);
+            vector v = noise("snoise", p[0] * freq + o[0], p[1] * freq + o[1]);
             sum += (amp * keep) * vector(v[0], v[1], 0);
         }
         norm += amp;
@@ -58,5 +60,20 @@ vector ruga_fbm2(point p, int octaves, float lacunarity, float gain, int seed, f
     }
     return norm > 0.0 ? sum / norm : vector(0);
 }
+
+#ifdef RUGA_GLSL
+// GLSL's Dx and Dy are finite differences over the pixel quad, where OSL differentiates the fBm exactly: the fBm's
+// derivative along the step dp (noise units), by central differences a fraction of the step apart.
+vector ruga_fbm_derivative(point p, vector dp, int dims, int octaves, float lacunarity, float gain, int seed,
+                           float var)
+{
+    float h = 0.125;
+    vector a = dims == 2 ? ruga_fbm2(p + h * dp, octaves, lacunarity, gain, seed, var)
+                         : ruga_fbm3(p + h * dp, octaves, lacunarity, gain, seed, var);
+    vector b = dims == 2 ? ruga_fbm2(p - h * dp, octaves, lacunarity, gain, seed, var)
+                         : ruga_fbm3(p - h * dp, octaves, lacunarity, gain, seed, var);
+    return (a - b) / (2.0 * h);
+}
+#endif
 
 #endif  // RUGA_NOISE_FBM_H

@@ -376,17 +376,14 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
     cs.plateau_mean = -1.0;
     cs.wdepth = 0.0;
     cs.wsum = 0.0;
-    // Written out for each octave, not looped: each octave's index is then a constant, so what depends only on
-    // parameters (its width, depth and plateau mean) folds to a constant per material, and the first octave's own
-    // terms (its anisotropy, the pores) are not in the others' code.
+    // The first octave written out, the others looped: its index is then a constant, so what depends only on
+    // parameters folds to a constant per material and its own terms (the anisotropy, the pores) are not in the
+    // finer octaves' code; one looped copy for those keeps the shader small where nothing folds (every input
+    // connected), which a copy per octave would not.
     int octaves = clamp(cl.cell_octaves, 1, RUGA_MICRO_MAX_OCTAVES);
     ruga_micro_octave(0, os, cl, fs, cs);
-    if (octaves > 1)
-        ruga_micro_octave(1, os, cl, fs, cs);
-    if (octaves > 2)
-        ruga_micro_octave(2, os, cl, fs, cs);
-    if (octaves > 3)
-        ruga_micro_octave(3, os, cl, fs, cs);
+    for (int k = 1; k < octaves; k++)
+        ruga_micro_octave(k, os, cl, fs, cs);
     float C = cs.C, pore = cs.pore, unresolved = cs.unresolved, wdepth = cs.wdepth, wsum = cs.wsum;
     vector dC = cs.dC, dpore = cs.dpore;
     float kappa_ref = os.kappa_ref;

@@ -108,44 +108,32 @@ float ruga_worley_bound(float f[4], int nearest)
 // fv, n = nearest (2 or 4: the nearest two are all a search for f0 and f1 keeps).
 void ruga_worley_insert(float d, vector v, int nearest, output float f[4], output vector fv[4])
 {
-    if (nearest == 2) {
-        if (d >= f[1])
+    if (d >= ruga_worley_bound(f, nearest))
+        return;
+    if (nearest != 2) {  // f2 and f3 first; then d < f1 is placed as in a search for two
+        if (d >= f[2]) {
+            f[3] = d;
+            fv[3] = v;
             return;
-        if (d < f[0]) {
-            f[1] = f[0];
-            fv[1] = fv[0];
-            f[0] = d;
-            fv[0] = v;
-        } else {
-            f[1] = d;
-            fv[1] = v;
         }
-        return;
-    }
-    if (d >= f[3])
-        return;
-    if (d < f[2]) {
         f[3] = f[2];
         fv[3] = fv[2];
-        if (d < f[1]) {
-            f[2] = f[1];
-            fv[2] = fv[1];
-            if (d < f[0]) {
-                f[1] = f[0];
-                fv[1] = fv[0];
-                f[0] = d;
-                fv[0] = v;
-            } else {
-                f[1] = d;
-                fv[1] = v;
-            }
-        } else {
+        if (d >= f[1]) {
             f[2] = d;
             fv[2] = v;
+            return;
         }
+        f[2] = f[1];
+        fv[2] = fv[1];
+    }
+    if (d < f[0]) {
+        f[1] = f[0];
+        fv[1] = fv[0];
+        f[0] = d;
+        fv[0] = v;
     } else {
-        f[3] = d;
-        fv[3] = v;
+        f[1] = d;
+        fv[1] = v;
     }
 }
 

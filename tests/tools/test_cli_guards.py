@@ -60,6 +60,13 @@ def test_a_parameter_the_mode_does_not_read_is_named(tmp_path):
     assert proc.stderr.count("reads rho only when response_model=artist, not physical") == 1, proc.stderr
     proc, _ = _bake(tmp_path, "--param", "rho=0.001", "--param", "response_model=artist")
     assert "has no effect" not in proc.stderr, proc.stderr
+    # a switch that is off at 0: the domain distortion's scale is read only where the distortion is not 0
+    micro = ("--shader", "ruga_microstructure")
+    proc, _ = _bake(tmp_path, *micro, "--param", "distortion_scale=0.2")
+    assert proc.returncode == 0
+    assert proc.stderr.count("reads distortion_scale only when distortion is not 0, and it is 0.0") == 1, proc.stderr
+    proc, _ = _bake(tmp_path, *micro, "--param", "distortion_scale=0.2", "--param", "distortion=0.3")
+    assert "has no effect" not in proc.stderr, proc.stderr
 
 
 def test_the_rest_frame_is_called_out(tmp_path):

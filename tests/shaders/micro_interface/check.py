@@ -10,6 +10,7 @@ import subprocess
 
 import numpy as np
 
+from rugakit.contract.interface import ShaderInterface
 from rugakit.contract.presets import load_presets
 from rugakit.site.paths import REPO_ROOT as REPO
 
@@ -40,13 +41,16 @@ def check_defaults_are_the_skin_preset(ctx):
         else:
             np.testing.assert_allclose(np.asarray(got, float), np.asarray(want, float), rtol=1e-6,
                                        err_msg=f"{name}: default differs from the skin preset")
-    # and the skin preset sets every parameter that shapes the look
+    # and the skin preset sets every parameter that shapes the look, but for those its settings do not read
+    # (read_when: a distortion of 0 reads no distortion scale, a euclidean metric no exponent)
+    unread = set(ShaderInterface.load(SHADER).unread({n: p["default"] for n, p in info.items() if not p["output"]}))
+    assert {"distortion_scale", "exponent"} <= unread, sorted(unread)
     layout = {"Pref", "st", "pref_space", "uv_source", "seed", "noise_space", "uv_scale", "base_height", "base_gradient", "wrinkle_amount",
               "compression_dir", "slope_covariance", "filter_width",
               "stretch", "compression", "stretch_dir",  # the wrinkles' strain, linked in a network
               "height_map", "height_map_scale",  # an asset's baked map, not a look
               "strain_source", "strain_diag", "strain_offdiag"}  # the host's strain, bound per mesh
-    missing = {n for n, p in info.items() if not p["output"]} - layout - set(skin)
+    missing = {n for n, p in info.items() if not p["output"]} - layout - set(skin) - unread
     assert not missing, f"skin preset leaves out {sorted(missing)}"
 
 

@@ -5,6 +5,7 @@ how a command-line or preset value becomes a parameter value, and what the param
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Any, Iterable
 
@@ -15,6 +16,14 @@ from .info import query
 COVERAGE = "coverage"
 
 _VECTOR_TYPES = ("color", "point", "vector", "normal")
+
+
+def _equal(have: Any, want: str) -> bool:
+    """A ``read_when`` comparison: ``have`` (a value) against ``want`` (its text), as numbers where both are."""
+    try:
+        return float(have) == float(want)
+    except (TypeError, ValueError):
+        return str(have) == want
 
 
 @dataclass
@@ -79,16 +88,19 @@ class ShaderInterface:
 
     def unread(self, params: dict[str, Any]) -> dict[str, str]:
         """The parameters of ``params`` that the shader does not read with these settings, each with the condition
-        it is read under: a parameter's ``read_when`` metadata, ``"OTHER=VALUE"``, names the setting (``params``'
-        value of OTHER, else its default) that must hold for the shader to read it."""
+        it is read under: a parameter's ``read_when`` metadata, ``"OTHER=VALUE"`` or ``"OTHER!=VALUE"``, names the
+        setting (``params``' value of OTHER, else its default) that must hold for the shader to read it (``!=``
+        compares numbers as numbers: a switch that is off at 0)."""
         unread: dict[str, str] = {}
         for name in params:
             cond = str(self.inputs.get(name, {}).get("metadata", {}).get("read_when", ""))
-            other, sep, want = cond.partition("=")
-            if sep and other in self.inputs:
-                have = params.get(other, self.inputs[other]["default"])
-                if str(have) != want:
-                    unread[name] = f"{other}={want}, not {have}"
+            match = re.fullmatch(r"(\w+)(!?=)(.*)", cond)
+            if not match or match.group(1) not in self.inputs:
+                continue
+            other, op, want = match.groups()
+            have = params.get(other, self.inputs[other]["default"])
+            if _equal(have, want) == (op == "!="):
+                unread[name] = f"{other}={want}, not {have}" if op == "=" else f"{other} is not {want}, and it is {have}"
         return unread
 
     def coerce(self, name: str, value: Any) -> Any:

@@ -97,9 +97,11 @@ def _mode(iface: Any, values: dict[str, Any]) -> str:
     return f"{get('response_model')}, {get('fold_noise')} folds"
 
 
-def describe(name: str, preset: dict[str, Any], ifaces: dict[str, Any], full: bool) -> list[str]:
+def describe(name: str, preset: dict[str, Any], ifaces: dict[str, Any], full: bool,
+             base: dict[str, Any] | None = None) -> list[str]:
     """The listing of one preset: name, mode and first sentence; with ``full`` its values per shader, the values
-    its mode ignores (there should be none) and the parameters that mode does not read."""
+    it sets that its mode ignores (there should be none) and the parameters that mode does not read (those of
+    its resolved ``base`` preset included: a preset cannot unset what it inherits)."""
     wr = ifaces.get("ruga_wrinkles")
     mode = _mode(wr, preset.get("ruga_wrinkles", {})) if wr else ""
     lines = [f"{name:<14} {mode:<24} {_first_sentence(str(preset.get('description', '')))}"]
@@ -116,7 +118,8 @@ def describe(name: str, preset: dict[str, Any], ifaces: dict[str, Any], full: bo
         iface = ifaces[shader]
         lines.append(f"  {shader}:")
         lines += [f"    {k} = {json.dumps(v)}" for k, v in values.items()]
-        ignored = iface.unread(values)
+        inherited = (base or {}).get(shader, {})
+        ignored = {k: why for k, why in iface.unread(values).items() if k not in inherited or inherited[k] != values[k]}
         if ignored:
             lines.append("    ignored in this mode: " + ", ".join(f"{k} ({why})" for k, why in ignored.items()))
         idle = sorted(iface.unread({k: p["default"] for k, p in iface.inputs.items()} | values))
@@ -137,7 +140,7 @@ def run(args: Any) -> int:
         raise RugaError(f"unknown preset '{args.name}' (presets: {', '.join(sorted(presets))})")
     ifaces = {s: ShaderInterface.load(s) for s in ("ruga_wrinkles", "ruga_microstructure") if s in available_shaders()}
     for name in [args.name] if args.name else presets:
-        print("\n".join(describe(name, presets[name], ifaces, bool(args.name))))
+        print("\n".join(describe(name, presets[name], ifaces, bool(args.name), presets.get(presets[name].get("base")))))
     if not args.name:
         print("\n`tools/ruga presets NAME` shows one in full; `--preset NAME` applies it to bake, render and sweep.")
     return 0

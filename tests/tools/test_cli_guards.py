@@ -79,6 +79,19 @@ def test_the_rest_frame_is_called_out(tmp_path):
     assert "is the rest pose" in proc.stderr, proc.stderr
 
 
+def test_the_rest_frames_of_a_sequence_are_called_out(tmp_path):
+    """With --frames the warning is about the frames baked, not the start: the rest frame named where it is one
+    of them, nothing said where none is."""
+    def frames(spec):
+        return ruga("bake", ELBOW, "--shader", "ruga_wrinkles", "--res", "8", "--frames", spec, "--force",
+                    "-o", f"height={tmp_path}/h_####.exr")
+    proc = frames("1:3")
+    assert proc.returncode == 0, proc.stderr
+    assert "1 of the 3 frames baked is the rest pose" in proc.stderr and "frame 1" in proc.stderr, proc.stderr
+    proc = frames("10:11")
+    assert proc.returncode == 0 and "rest pose" not in proc.stderr, proc.stderr
+
+
 def test_presets_lists_every_preset_with_its_mode():
     presets = load_presets()
     proc = ruga("presets")

@@ -394,22 +394,34 @@ def _rigid_residual(rest: np.ndarray, points: np.ndarray) -> float:
     return float(np.abs(a @ rot - b).max()) / size
 
 
-def rest_frame_warning(data: StageData) -> str | None:
-    """When every mesh of a stage read by :func:`read_stage` is at its rest pose at the frame read (and none
-    carries per-vertex strain), the warning that nothing will fold, naming the time samples at which the meshes
-    do deform (the stage is opened again for them only then)."""
-    if any(md.strain for md in data.meshes) or any(_rigid_residual(md.rest, md.points) > REST_TOLERANCE
-                                                    for md in data.meshes):
-        return None
+def _static_stage(data: StageData) -> bool:
+    """Every mesh of ``data`` at its rest pose at the frame read (up to a rigid motion), none carrying strain."""
+    return not (any(md.strain for md in data.meshes)
+                or any(_rigid_residual(md.rest, md.points) > REST_TOLERANCE for md in data.meshes))
+
+
+def _deforming_times(data: StageData, times: list[float] | None = None) -> set[float]:
+    """Of ``times`` (default: the meshes' points time samples), those at which some mesh of ``data`` is away from
+    its rest pose by more than a rigid motion (the stage is opened again to read them)."""
     Usd, UsdGeom, _ = pxr_modules()
     stage = Usd.Stage.Open(data.path)
     deforming: set[float] = set()
     for md in data.meshes:
         attr = UsdGeom.Mesh(stage.GetPrimAtPath(md.path)).GetPointsAttr()
-        for t in attr.GetTimeSamples():
+        for t in attr.GetTimeSamples() if times is None else times:
             pts = np.asarray(attr.Get(Usd.TimeCode(t)), dtype=np.float64)
             if _rigid_residual(md.rest, pts) > REST_TOLERANCE:
                 deforming.add(float(t))
+    return deforming
+
+
+def rest_frame_warning(data: StageData) -> str | None:
+    """When every mesh of a stage read by :func:`read_stage` is at its rest pose at the frame read (and none
+    carries per-vertex strain), the warning that nothing will fold, naming the time samples at which the meshes
+    do deform."""
+    if not _static_stage(data):
+        return None
+    deforming = _deforming_times(data)
     at = "the start" if data.frame is None else f"frame {_fmt_time(data.frame)}"
     if not deforming:
         return f"{at} is the rest pose and no mesh deforms at any time sample: nothing will fold"
@@ -417,6 +429,22 @@ def rest_frame_warning(data: StageData) -> str | None:
     span = _fmt_time(frames[0]) if len(frames) == 1 else f"{_fmt_time(frames[0])}-{_fmt_time(frames[-1])}"
     return f"{at} is the rest pose (every mesh matches its rest pose up to a rigid motion): nothing will fold; " \
            f"the meshes deform at frames {span} (--frame)"
+
+
+def rest_frames_warning(data: StageData, frames: list[float]) -> str | None:
+    """For a bake of several ``frames`` of the stage read by :func:`read_stage`: the warning naming those of them
+    at which every mesh is at its rest pose (nothing folds there), or None; none is at rest where a mesh carries
+    per-vertex strain."""
+    if any(md.strain for md in data.meshes):
+        return None
+    deforming = _deforming_times(data, frames)
+    at_rest = [f for f in frames if f not in deforming]
+    if not at_rest:
+        return None
+    listed = ", ".join(_fmt_time(f) for f in at_rest[:6]) + (", ..." if len(at_rest) > 6 else "")
+    one = len(at_rest) == 1
+    return f"{len(at_rest)} of the {len(frames)} frames baked {'is' if one else 'are'} the rest pose (every mesh " \
+           f"matches its rest pose up to a rigid motion), so nothing folds there: frame{'' if one else 's'} {listed}"
 
 
 def overlay_layer(path: str, scene: str, key: str, record: dict[str, Any], comment: str) -> Any:

@@ -27,7 +27,7 @@ from ..io.colour import DATA_TAGS
 from ..io.exr import write_exr
 from ..io.sheet import display_data, save_image
 from ..io.udim import udim_offset, udim_tiles
-from ..io.usdmesh import read_stage, rest_frame_warning
+from ..io.usdmesh import read_stage, rest_frame_warning, rest_frames_warning
 from ..site.errors import RugaError
 from ..site.paths import UDIM_TOKEN, resolve_scene
 from ..site.progress import note, track
@@ -245,7 +245,7 @@ def prepare(args: argparse.Namespace, shader: str,
             check_maps(layer, values, stage)
     for note in stage.notes:
         print(f"ruga: note: {note}", file=sys.stderr)
-    rest = rest_frame_warning(stage) if "Pref" in iface.inputs else None
+    rest = rest_frame_warning(stage) if "Pref" in iface.inputs and not getattr(args, "frames", None) else None
     if rest:
         print(f"ruga: warning: {rest}", file=sys.stderr)
     return iface, params, stage, scene
@@ -342,6 +342,9 @@ def _run(args: argparse.Namespace, pool: Any, width: int, height: int, outputs: 
         if "#" not in path:
             raise RugaError(f"-o {name}={path}: with --frames, output names need #### for the frame number")
     frames = parse_frames(args.frames, stage.start, stage.end)
+    rest = rest_frames_warning(stage, frames) if "Pref" in iface.inputs else None
+    if rest:
+        print(f"ruga: warning: {rest}", file=sys.stderr)
     todo = []
     for f in frames:
         if not args.force and all(os.path.exists(tile_path(frame_path(p, f), t)) for _, p in outputs for t in tiles):

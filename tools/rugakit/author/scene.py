@@ -247,14 +247,18 @@ def scene_text(scene: Scene) -> str:
     stage.SetTimeCodesPerSecond(scene.fps)
     stage.SetFramesPerSecond(scene.fps)
     if scene.base:
-        layer.subLayerPaths.append(scene.base)
         stage.SetDefaultPrim(stage.OverridePrim("/World"))
         for path, scheme in (scene.overrides or {f"/World/{m.name}": m.subdivision for m in scene.meshes}).items():
             over = stage.OverridePrim(path)
             over.CreateAttribute("subdivisionScheme", Sdf.ValueTypeNames.Token, custom=False,
                                  variability=Sdf.VariabilityUniform).Set(scheme)
         _write_views(stage, scene.views)
-        return layer.ExportToString()
+        # the sublayer goes on a copy no stage composes: its path is relative to the file the text is written
+        # to, which an in-memory stage cannot resolve (USD would warn that it cannot load it)
+        out = Sdf.Layer.CreateAnonymous(".usda")
+        out.TransferContent(layer)
+        out.subLayerPaths.append(scene.base)
+        return out.ExportToString()
     world = UsdGeom.Xform.Define(stage, "/World")
     stage.SetDefaultPrim(world.GetPrim())
 

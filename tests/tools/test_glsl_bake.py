@@ -38,7 +38,7 @@ import sys
 import numpy as np
 import pytest
 
-from clihelp import REPO, ruga
+from clihelp import REPO, SCENES, ruga
 from rugakit.io.exr import read_exr
 from rugakit.io.usdmesh import read_stage
 from rugakit.render.glslbake import corner_arrays, library_dir
@@ -139,11 +139,8 @@ def _check_spread(name: str, osl: np.ndarray, glsl: np.ndarray, both: np.ndarray
     assert rms <= 0.01 * scale, f"{name}: rms {rms:.3g} = {100 * rms / scale:.3f} % of the OSL spread {scale:.3g}"
 
 
-@pytest.mark.parametrize("scene, res, extra", CASES, ids=[f"{s}-{r}" + ("-params" if e[2:] else "")
-                                                           for s, r, e in CASES])
-def test_glsl_bake_matches_osl(tmp_path, scene, res, extra):
-    osl = _bake(tmp_path, "osl", scene, res, extra)
-    glsl = _bake(tmp_path, "glsl", scene, res, extra)
+def _check_wrinkles(osl: dict[str, np.ndarray], glsl: dict[str, np.ndarray], res: int, gabor: bool) -> None:
+    """The rules of the module doc for ruga_wrinkles' outputs."""
     both = _covered(osl, glsl, res)
     _check_spread("height", osl["height"], glsl["height"], both)
 
@@ -160,10 +157,77 @@ def test_glsl_bake_matches_osl(tmp_path, scene, res, extra):
     inner = _interior(both)
     ang = _angle(osl["bump_normal"], glsl["bump_normal"])[inner]
     report = f"bump_normal: {ang.max():.3f} degrees apart, {100 * np.mean(ang > 0.5):.3f} % of pixels beyond 0.5"
-    if "fold_noise=gabor" in extra:
+    if gabor:
         assert ang.max() <= 0.5, report
     else:
         assert np.mean(ang > 0.5) <= 0.001 and ang.max() <= 2.0, report
+
+
+@pytest.mark.parametrize("scene, res, extra", CASES, ids=[f"{s}-{r}" + ("-params" if e[2:] else "")
+                                                           for s, r, e in CASES])
+def test_glsl_bake_matches_osl(tmp_path, scene, res, extra):
+    osl = _bake(tmp_path, "osl", scene, res, extra)
+    glsl = _bake(tmp_path, "glsl", scene, res, extra)
+    _check_wrinkles(osl, glsl, res, "fold_noise=gabor" in extra)
+
+
+def _painted_plane(tmp_path) -> str:
+    """plane_uniaxial_compress with two painted masks as vertex primvars over it: ``region`` a ramp across x (0 to 1)
+    and ``region2`` a band along y (0.8 at its middle), so the three materials (the forehead's, region's periorbital
+    and region2's cheek skin under the physical response) blend across the plane."""
+    scene = os.path.join(SCENES, "plane_uniaxial_compress.usda")
+    md = read_stage(scene).meshes[0]
+    lo, hi = md.rest.min(axis=0), md.rest.max(axis=0)
+    unit = (md.rest - lo) / np.maximum(hi - lo, 1e-30)  # the rest plane in [0, 1] along x and y
+    masks = {"region": unit[:, 0], "region2": 0.8 * np.exp(-((unit[:, 1] - 0.5) / 0.2) ** 2)}
+    parts = md.path.strip("/").split("/")
+    text = f"#usda 1.0\n(\n    subLayers = [@{scene}@]\n)\n"
+    for depth, prim in enumerate(parts):
+        text += "    " * depth + f'over "{prim}"\n' + "    " * depth + "{\n"
+    for name, values in masks.items():
+        text += "    " * len(parts) + (f"float[] primvars:{name} = [{', '.join(f'{v:.6g}' for v in values)}] "
+                                      '(interpolation = "vertex")\n')
+    for depth in reversed(range(len(parts))):
+        text += "    " * depth + "}\n"
+    path = tmp_path / "painted_plane.usda"
+    path.write_text(text)
+    return str(path)
+
+
+def _strain_scene(tmp_path, scene: str) -> str:
+    """``ruga strain`` over a shipped scene: its per-vertex strain primvars (and curvature) as a layer."""
+    layer = str(tmp_path / f"{scene}_strain.usda")
+    proc = ruga("strain", os.path.join(SCENES, f"{scene}.usda"), "-o", layer)
+    assert proc.returncode == 0, proc.stderr
+    return layer
+
+
+#: bakes that bind per-vertex primvars: (what, resolution, extra arguments, the arguments of the OSL bake without
+#: them): the painted plane (region masks: skin_forehead, with the regions' own defaults, the periorbital and cheek
+#: skins), and ruga strain's output on the curved field (its curvature bends the crests) and on the elbow
+PRIMVAR_CASES = [
+    ("masks", 96, ("--preset", "skin_forehead"), "plain"),
+    ("strain:bend_rings", 128, (), "derivatives"),
+    ("strain:elbow", 96, ("--frame", "24"), "derivatives"),
+]
+
+
+@pytest.mark.parametrize("what, res, extra, without", PRIMVAR_CASES, ids=[c[0] for c in PRIMVAR_CASES])
+def test_glsl_bake_binds_primvars(tmp_path, what, res, extra, without):
+    """The per-vertex primvars the OSL backend binds (region masks, per-vertex strain) reach the GLSL bake, under
+    the same rules; the OSL bake without them (the plane unpainted, or the strain from derivatives) differs from
+    the one with them by far more than the rules allow, so the GLSL bake matches only if it reads them."""
+    scene = _painted_plane(tmp_path) if what == "masks" else _strain_scene(tmp_path, what.split(":")[1])
+    osl = _bake(tmp_path, "osl", scene, res, extra)
+    glsl = _bake(tmp_path, "glsl", scene, res, extra)
+    _check_wrinkles(osl, glsl, res, False)
+    plain = os.path.join(SCENES, "plane_uniaxial_compress.usda") if without == "plain" else scene
+    (tmp_path / "without").mkdir()
+    ref = _bake(tmp_path / "without", "osl", plain, res,
+                extra + (("--param", "strain_source=derivatives") if without == "derivatives" else ()))
+    both = _covered(osl, ref, res)
+    rms = np.sqrt(np.mean((ref["height"] - osl["height"])[..., 0][both] ** 2))
+    assert rms > 0.05 * osl["height"][..., 0][both].std(), f"the primvars change the OSL height by {rms:.3g} only"
 
 
 @pytest.mark.parametrize("scene, res, extra", MICRO_CASES,

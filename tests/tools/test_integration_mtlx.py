@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from clihelp import INCLUDE, REPO, ruga
+from rugakit.contract.wiring import PRIMVAR_INPUTS
 
 TOOLS = os.path.join(REPO, "tools")
 MX_TYPES = {"float": "float", "int": "integer", "string": "string", "color": "color3", "point": "vector3",
@@ -68,7 +69,12 @@ def test_genglsl_validates_and_compiles(library, name):
     if skipped:
         pytest.skip(skipped[0])
     assert f"valid: {out}/ruga/genglsl/ruga_genglsl_impl.mtlx" in report
-    assert f"compiled: genglsl shader for node {name} (GLSL 4.00, linked)" in report
+    # each per-vertex primvar input bound through a geompropvalue of its name, read from a vertex stream
+    public = ET.parse(out / "ruga" / "ruga_defs.mtlx").getroot().find(f"nodedef[@name='ND_{name}']")
+    primvars = [p for p in ("Pref", *PRIMVAR_INPUTS) if public.find(f"input[@name='{p}']") is not None]
+    assert "strain_diag" in primvars and ("region" in primvars) == (name == "ruga_wrinkles")
+    assert (f"compiled: genglsl shader for node {name} (GLSL 4.00, linked; primvars bound as geomprops: "
+            f"{', '.join(primvars)})") in report
     code = (out / "ruga" / "genglsl" / f"mx_{name}.glsl").read_text()
     # self-contained GLSL: the headers expanded, no include, no string
     assert "#include" not in code and '"' not in code and f"void {name}_shade(" in code
@@ -80,7 +86,6 @@ def test_genglsl_validates_and_compiles(library, name):
         node = graph.find(category)
         assert node.find("input[@name='space']").get("value") == "object"
     internal = root.find(f"nodedef[@name='ND_{name}_genglsl']")
-    public = ET.parse(out / "ruga" / "ruga_defs.mtlx").getroot().find(f"nodedef[@name='ND_{name}']")
     names = [e.get("name") for e in public.findall("input")]
     assert [e.get("name") for e in internal.findall("input")] == names + ["position", "normal", "bake_footprint"]
     body = graph.find(f"{name}_genglsl")

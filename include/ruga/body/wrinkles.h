@@ -256,10 +256,21 @@ void ruga_wrinkles_shade(ruga_wrinkles_inputs in, output ruga_wrinkles_outputs o
     float ht = uv_space != 0 ? grad_q[1] * uv_scale : dot(grad_q, d.dPref_dt);
     float bs, bt;
     ruga_layer_below_gradient(in.layer, uvp, bs, bt);
+#ifdef RUGA_GLSL  // the weights' screen derivatives by the chain rule from the masks' (regions.h)
+    float w1x, w2x, w1y, w2y;
+    int physical = int(response == RUGA_RESPONSE_PHYSICAL);
+    ruga_region_weight_steps(physical, rg.region, rg.region2, Dx(rg.region), Dx(rg.region2), w1x, w2x);
+    ruga_region_weight_steps(physical, rg.region, rg.region2, Dy(rg.region), Dy(rg.region2), w1y, w2y);
+#endif
     if (w0 < 1.0) {  // the masks' own slope: d/d(s,t) of w0 h0 + w1 h1 + w2 h2 adds (h1 - h0) dw1 + (h2 - h0) dw2
         float ws, wt, vs, vt;
+#ifdef RUGA_GLSL
+        ruga_st_derivatives(w1x, w1y, Dx(uvp), Dy(uvp), ws, wt);
+        ruga_st_derivatives(w2x, w2y, Dx(uvp), Dy(uvp), vs, vt);
+#else
         ruga_st_derivatives(Dx(w1), Dy(w1), Dx(uvp), Dy(uvp), ws, wt);
         ruga_st_derivatives(Dx(w2), Dy(w2), Dx(uvp), Dy(uvp), vs, vt);
+#endif
         bs += (hk2[1] - hk2[0]) * ws + (hk2[2] - hk2[0]) * vs;
         bt += (hk2[1] - hk2[0]) * wt + (hk2[2] - hk2[0]) * vt;
     }

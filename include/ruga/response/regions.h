@@ -26,6 +26,28 @@ void ruga_region_weights(int physical, float region, float region2, output float
     w0 = max(1.0 - w1 - w2, 0.0);
 }
 
+#ifdef RUGA_GLSL
+// GLSL's Dx and Dy difference across the pixel quad, which straddles the kinks of the clamps and of the
+// normalisation (where w1 + w2 reaches 1), where OSL differentiates the weights on the pixel's own side. The steps
+// dw1, dw2 of w1 and w2 for steps dr1, dr2 of the masks (their screen derivatives: exact, the masks being
+// interpolated linearly across each triangle), by the chain rule through ruga_region_weights on this pixel's side.
+void ruga_region_weight_steps(int physical, float region, float region2, float dr1, float dr2, output float dw1,
+                              output float dw2)
+{
+    float c1 = (physical != 0 && isfinite(region)) ? clamp(region, 0.0, 1.0) : 0.0;
+    float c2 = (physical != 0 && isfinite(region2)) ? clamp(region2, 0.0, 1.0) : 0.0;
+    float d1 = (c1 > 0.0 && c1 < 1.0) ? dr1 : 0.0;
+    float d2 = (c2 > 0.0 && c2 < 1.0) ? dr2 : 0.0;
+    float s = c1 + c2;
+    dw1 = d1;
+    dw2 = d2;
+    if (s > 1.0) {  // w_i = c_i / s
+        dw1 = (d1 * c2 - c1 * d2) / (s * s);
+        dw2 = (d2 * c1 - c2 * d1) / (s * s);
+    }
+}
+#endif
+
 // Value v_k of material k (0: the material above, 1: Region, 2: Region 2).
 float ruga_region_value(int k, float v0, float v1, float v2)
 {

@@ -37,6 +37,7 @@ import subprocess
 import sys
 from typing import Any, Callable
 
+from ..contract.wiring import PRIMVAR_INPUTS
 from ..site.display import ruga_display, ruga_gl_missing
 from ..site.errors import RugaError
 from ..site.glsl import GlslTarget
@@ -227,23 +228,29 @@ def build_glsl(mx: Any, defs: Any, shaders: list[dict[str, Any]], lib: str,
     return files
 
 
-def _node_output(mx: Any, libs: Any, name: str) -> tuple[Any, Any]:
+def node_output(mx: Any, libs: Any, name: str) -> tuple[Any, Any, list[str]]:
     """A document instancing one GLSL node, its rest pose bound through a geompropvalue of the primvar Pref (as
-    ``ruga mtlx --check`` binds it for genosl), and an <output> of its height, what the generator is given:
-    (document, output). The caller keeps the document: an element does not keep its document alive."""
+    ``ruga mtlx --check`` binds it for genosl) and each per-vertex primvar input (the region masks, the per-vertex
+    strain: contract.wiring.PRIMVAR_INPUTS) through a geompropvalue of its own name, as a viewer binds a mesh's
+    primvars, and an <output> of its height, what the generator is given: (document, output, the primvars
+    bound). The caller keeps the document: an element does not keep its document alive."""
     doc = mx.createDocument()
     doc.importLibrary(libs)
-    rest = doc.addNode("geompropvalue", "rest_pose", "vector3")
-    rest.setInputValue("geomprop", "Pref")
-    node = doc.addNodeInstance(libs.getNodeDef(f"ND_{name}"), name)
-    node.addInput("Pref", "vector3").setConnectedNode(rest)
+    nd = libs.getNodeDef(f"ND_{name}")
+    node = doc.addNodeInstance(nd, name)
+    bound = [p for p in ("Pref", *PRIMVAR_INPUTS) if nd.getInput(p) is not None]
+    for primvar in bound:
+        kind = nd.getInput(primvar).getType()
+        prop = doc.addNode("geompropvalue", f"primvar_{primvar}", kind)
+        prop.setInputValue("geomprop", primvar)
+        node.addInput(primvar, kind).setConnectedNode(prop)
     ok, msg = doc.validate()
     if not ok:
         raise RugaError(f"a document using {name} does not validate: {msg.strip()}")
     out = doc.addOutput(f"{name}_height", "float")
     out.setNodeName(name)
     out.setOutputString("height")
-    return doc, out
+    return doc, out, bound
 
 
 def _check_network(target: Any, network: Callable[[Any, Any], tuple[Any, list[tuple[Any, Any]]]],
@@ -294,9 +301,13 @@ def check_glsl(lib: str, names: list[str],
             graph = nd.getImplementation("genglsl") if nd is not None else None
             if graph is None or not graph.isA(target.m["mx"].NodeGraph):
                 raise RugaError(f"ND_{name} has no genglsl nodegraph after loading {impl}")
-            doc, out = _node_output(target.m["mx"], target.libs, name)
-            target.compile(out, f"mx_{name}_glsl")
-            report.append(f"compiled: genglsl shader for node {name} (GLSL 4.00, linked)")
+            doc, out, bound = node_output(target.m["mx"], target.libs, name)
+            code = target.compile(out, f"mx_{name}_glsl").getSourceCode("vertex")
+            unread = [p for p in bound if f"i_geomprop_{p}" not in code]
+            if unread:
+                raise RugaError(f"the GLSL of {name} reads no vertex stream for the primvars {', '.join(unread)}")
+            report.append(f"compiled: genglsl shader for node {name} (GLSL 4.00, linked; primvars bound as "
+                          f"geomprops: {', '.join(bound)})")
         if network is not None and len(glsl_names) > 1:
             report.append(_check_network(target, network, glsl_names))
     return report

@@ -9,8 +9,13 @@ rest position (object space times the object's mean scale, the OSL binding's ana
 own (``rugakit.render.glsluv``, the PyPI MaterialX wheel) draws every output over UV space; this one writes the
 EXRs, with the OSL backend's metadata and ``ruga:backend = glsl``.
 
-Refused, saying so: --frames, --udim, --scheduler and --png, the coverage output, per-vertex primvars bound to
-inputs (region masks, the per-vertex strain) and a texture by file name (ruga_microstructure's height_map).
+The per-vertex primvars the OSL backend binds to the inputs of their names (the region masks and the per-vertex
+strain, contract.wiring.PRIMVAR_INPUTS: every mesh's point attributes of those names) ride with the corners, each
+triangle corner holding its vertex's value, and reach the inputs as vertex streams (glsluv), interpolated across
+each triangle as Cycles interpolates the attributes.
+
+Refused, saying so: --frames, --udim, --scheduler and --png, the coverage output and a texture by file name
+(ruga_microstructure's height_map).
 """
 
 from __future__ import annotations
@@ -28,6 +33,8 @@ from ..io.exr import write_exr
 from ..io.usdmesh import read_stage
 from ..site.errors import RugaError
 from ..site.paths import REPO_ROOT, build_dir
+from .blendmesh import vectors_of, verts_of
+from .glsluv import PRIMVAR_KEY
 from .harness import Session
 
 
@@ -53,20 +60,30 @@ def check_glsl_job(shader: str, outputs: list[tuple[str, str]], options: dict[st
             raise RugaError("--backend glsl: the coverage output is not supported (uncovered pixels are 0)")
 
 
+def _point_values(me: Any, name: str) -> np.ndarray:
+    """A point attribute of the mesh as (n_vertices, k) float64: a float attribute (k = 1) or a vector one (k = 3)."""
+    attr = me.attributes.get(name)
+    if attr is None or attr.domain != "POINT":
+        raise RugaError(f"mesh {me.name}: no point attribute '{name}' to carry into the GLSL bake")
+    if attr.data_type == "FLOAT_VECTOR":
+        return vectors_of(attr)
+    values = np.empty(len(attr.data), np.float32)
+    attr.data.foreach_get("value", values)
+    return values.astype(np.float64)[:, None]
+
+
 def corner_arrays(session: Any) -> dict[str, np.ndarray]:
     """Every triangle corner of the session's meshes: ``uv`` (n, 2), ``p`` world position, ``n`` unit world
-    normal and ``rest`` (the rest pose in analysis space), each (n, 3) float64."""
-    parts: dict[str, list[np.ndarray]] = {"uv": [], "p": [], "n": [], "rest": []}
+    normal and ``rest`` (the rest pose in analysis space), each (n, 3) float64, and each primvar the session binds
+    (``session.primvars``) as ``primvar:<name>``, (n, 1) for a mask and (n, 3) for a strain vector."""
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("uv", "p", "n", "rest",
+                                                          *(PRIMVAR_KEY + n for n in session.primvars))}
     for ob in session.objects:
         me = ob.data
         tris = np.empty(len(me.loop_triangles) * 3, np.int32)
         me.loop_triangles.foreach_get("loops", tris)
         loop_vert = np.empty(len(me.loops), np.int32)
         me.loops.foreach_get("vertex_index", loop_vert)
-        co = np.empty(len(me.vertices) * 3, np.float32)
-        me.vertices.foreach_get("co", co)
-        rest = np.empty(len(me.vertices) * 3, np.float32)
-        me.attributes[session.rest_attribute].data.foreach_get("vector", rest)
         uv = np.empty(len(me.loops) * 2, np.float32)
         me.uv_layers["st"].data.foreach_get("uv", uv)
         nrm = np.empty(len(me.loops) * 3, np.float32)
@@ -74,13 +91,15 @@ def corner_arrays(session: Any) -> dict[str, np.ndarray]:
         m = np.array(ob.matrix_world, dtype=np.float64)  # column vectors
         lin = m[:3, :3]
         scale = abs(np.linalg.det(lin)) ** (1.0 / 3.0) or 1.0
-        verts = co.reshape(-1, 3).astype(np.float64)[loop_vert[tris]]
+        corner_vert = loop_vert[tris]
         normals = nrm.reshape(-1, 3).astype(np.float64)[tris] @ np.linalg.inv(lin)  # inverse transpose, as rows
         normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-30)
         parts["uv"].append(uv.reshape(-1, 2).astype(np.float64)[tris])
-        parts["p"].append(verts @ lin.T + m[:3, 3])
+        parts["p"].append(verts_of(me)[corner_vert] @ lin.T + m[:3, 3])
         parts["n"].append(normals)
-        parts["rest"].append(rest.reshape(-1, 3).astype(np.float64)[loop_vert[tris]] * scale)
+        parts["rest"].append(_point_values(me, session.rest_attribute)[corner_vert] * scale)
+        for name in session.primvars:
+            parts[PRIMVAR_KEY + name].append(_point_values(me, name)[corner_vert])
     if not parts["uv"]:
         raise RugaError("the scene has no mesh to bake")
     return {k: np.concatenate(v) for k, v in parts.items()}
@@ -112,9 +131,6 @@ def bake_glsl(job: dict[str, Any], frame: float | None, meta: Any) -> list[str]:
     frame_, subdivision, levels, bind, rest_attribute = job["stage"]
     session = Session(threads=job["threads"], quiet=not job["verbose"])
     session.load_stage(read_stage(job["scene"], frame_), subdivision, levels, bind, rest_attribute)
-    if session.primvars:
-        raise RugaError(f"--backend glsl: the meshes bind per-vertex primvars ({', '.join(session.primvars)}), "
-                        "which the GLSL bake does not carry (its mesh streams hold P, N, Pref and st)")
     corners = corner_arrays(session)
     params = {k: (list(v) if isinstance(v, tuple) else v) for k, v in job["params"].items()}
     baked = draw(corners, job["iface"].name, params, [name for name, _ in job["outputs"]], job["res"])

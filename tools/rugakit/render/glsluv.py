@@ -16,6 +16,15 @@ each stream carries:
     TEXCOORD_0  (u, v, Pref.z)             loaded without MaterialX's v flip
     COLOR_0     (P.x, P.y, P.z, Pref.x)    the deformed position (world space, as OSL's P)
     NORMAL      N                          the shading normal (world space, unit)
+    COLOR_0_<name>                         one per primvar the harness binds (a region mask, a strain vector;
+                (value, 0, 0) or (x, y, z)) glslbake.corner_arrays), in the order of PRIMVAR_INPUTS
+
+A primvar would reach a MaterialX node through a ``geompropvalue`` of its name (``ruga mtlx --check`` compiles
+the nodes bound so), which reads the mesh stream ``i_geomprop_<name>``; MaterialX's glTF loader makes no such
+stream, and reads one attribute of each semantic but COLOR: it takes every attribute whose name parses as colour
+set 0 (cgltf reads the set's number with atoi, so ``COLOR_0_region`` is set 0) as the next colour stream,
+``i_color_1``, ``i_color_2``, ... So each primvar rides in a colour stream of its own, read by ``geomcolor`` with
+that index: the same values, interpolated across each triangle as a geomprop stream would be.
 
 The bake document instances the internal node ND_<shader>_genglsl (emit.glsl), whose ``position`` and ``normal``
 inputs take P and N from those streams, ``Pref`` reassembled from its three places and ``st`` from the texture
@@ -37,6 +46,7 @@ import numpy as np
 
 from ..site.display import ruga_display
 from ..site.errors import RugaError
+from ..contract.wiring import PRIMVAR_INPUTS
 from ..site.glsl import GlslTarget, image_array
 
 #: MaterialX output type -> channels the bake keeps
@@ -44,19 +54,35 @@ CHANNELS = {"float": 1, "integer": 1, "vector3": 3, "color3": 3}
 #: where Blender's bake samples a pixel, in pixels beyond its centre (u, v): it maps UVs to pixels as
 #: uv * size - (0.5 + 0.001) and uv * size - (0.5 + 0.002), so the OSL backend's pixel holds the shader there
 BLENDER_BAKE_OFFSET = (0.001, 0.002)
+#: the key prefix of a primvar's corner array in the job's mesh (glslbake.corner_arrays)
+PRIMVAR_KEY = "primvar:"
 
 
-def bake_streams(uv: np.ndarray, p: np.ndarray, n: np.ndarray, rest: np.ndarray,
-                 res: tuple[int, int]) -> dict[str, np.ndarray]:
-    """The glTF streams of a bake (module doc) for unshared triangle corners; the layout is shifted by
+def primvar_streams(names: list[str] | tuple[str, ...]) -> dict[str, int]:
+    """The colour set index each primvar is read from (module doc): 1, 2, ... in the order of PRIMVAR_INPUTS."""
+    order = [n for n in PRIMVAR_INPUTS if n in names] + sorted(n for n in names if n not in PRIMVAR_INPUTS)
+    return {name: i for i, name in enumerate(order, 1)}
+
+
+def bake_streams(uv: np.ndarray, p: np.ndarray, n: np.ndarray, rest: np.ndarray, res: tuple[int, int],
+                 primvars: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
+    """The glTF streams of a bake (module doc) for unshared triangle corners, with ``primvars`` (name -> (n, 1)
+    or (n, 3) values) each in a colour stream of its own (primvar_streams' order); the layout is shifted by
     BLENDER_BAKE_OFFSET so that each pixel centre of a ``res`` image samples the UVs Blender's bake samples."""
     du, dv = BLENDER_BAKE_OFFSET[0] / res[0], BLENDER_BAKE_OFFSET[1] / res[1]
-    return {
+    streams = {
         "POSITION": np.column_stack([2.0 * (uv[:, 0] - du) - 1.0, 2.0 * (uv[:, 1] - dv) - 1.0, rest[:, 1]]),
         "TEXCOORD_0": np.column_stack([uv[:, 0], uv[:, 1], rest[:, 2]]),
         "COLOR_0": np.column_stack([p, rest[:, 0]]),
         "NORMAL": n,
     }
+    primvars = primvars or {}
+    for name in primvar_streams(list(primvars)):
+        values = np.asarray(primvars[name], dtype=np.float64).reshape(len(uv), -1)
+        if values.shape[1] not in (1, 3):
+            raise RugaError(f"primvar {name}: {values.shape[1]} components per vertex (a float or a vector)")
+        streams[f"COLOR_0_{name}"] = np.pad(values, ((0, 0), (0, 3 - values.shape[1])))
+    return streams
 
 
 def write_gltf(path: str, streams: dict[str, np.ndarray]) -> None:
@@ -86,16 +112,39 @@ def write_gltf(path: str, streams: dict[str, np.ndarray]) -> None:
         json.dump(gltf, fh)
 
 
+def _add_node(doc: Any, category: str, name: str, kind: str, **inputs: Any) -> Any:
+    """A node of the bake document, each input a value or (a string naming one) an upstream node."""
+    n = doc.addNode(category, name, kind)
+    for k, v in inputs.items():
+        if isinstance(v, str) and doc.getNode(v) is not None:
+            n.addInput(k, doc.getNode(v).getType()).setConnectedNode(doc.getNode(v))
+        else:
+            n.setInputValue(k, v)
+    return n
+
+
+def _primvars(doc: Any, node: Any, nodedef: Any, names: list[str]) -> list[str]:
+    """Connect each primvar that is an input of the node to its colour stream (module doc): a float input to the
+    stream's first component, a vector input to its three. Returns the inputs connected."""
+    bound = []
+    for name, index in primvar_streams(names).items():
+        port = nodedef.getInput(name)
+        if port is None:
+            continue
+        _add_node(doc, "geomcolor", f"stream_{name}", "color3", index=index)
+        if port.getType() == "float":
+            _add_node(doc, "extract", f"primvar_{name}", "float", **{"in": f"stream_{name}", "index": 0})
+        else:
+            _add_node(doc, "convert", f"primvar_{name}", port.getType(), **{"in": f"stream_{name}"})
+        node.addInput(name, port.getType()).setConnectedNode(doc.getNode(f"primvar_{name}"))
+        bound.append(name)
+    return bound
+
+
 def _geometry(doc: Any, node: Any) -> None:
     """Connect the node's position, normal, Pref and st to the mesh streams (module doc)."""
     def add(category: str, name: str, kind: str, **inputs: Any) -> Any:
-        n = doc.addNode(category, name, kind)
-        for k, v in inputs.items():
-            if isinstance(v, str) and doc.getNode(v) is not None:
-                n.addInput(k, doc.getNode(v).getType()).setConnectedNode(doc.getNode(v))
-            else:
-                n.setInputValue(k, v)
-        return n
+        return _add_node(doc, category, name, kind, **inputs)
 
     add("geomcolor", "stream_color", "color4", index=0)
     add("position", "stream_position", "vector3", space="object")
@@ -145,7 +194,7 @@ def _uniform_value(mx: Any, port: Any, value: Any) -> Any:
 class UvBaker:
     """One shader's node drawn over UV space: a GLSL target, the mesh, and the document that instances it."""
 
-    def __init__(self, job: dict[str, Any], gltf: str) -> None:
+    def __init__(self, job: dict[str, Any], gltf: str, primvars: list[str]) -> None:
         lib = job["library"]
         name = job["shader"]
         self.width, self.height = job["res"]
@@ -174,7 +223,8 @@ class UvBaker:
         for k in job["params"]:
             if self.nodedef.getInput(k) is None:
                 raise RugaError(f"{name} has no input '{k}' in its genglsl nodedef")
-        bound = {"Pref", "st", "position", "normal"}  # from the mesh streams (_geometry)
+        bound = {"Pref", "st", "position", "normal"}  # from the mesh streams (_geometry, _primvars)
+        bound.update(_primvars(self.doc, self.node, self.nodedef, primvars))
         self.values = {i.getName(): job["params"].get(i.getName(), i.getValue())
                        for i in self.nodedef.getInputs() if i.getName() not in bound}
         self.values["bake_footprint"] = 1  # filter to the footprint a Cycles bake gives the OSL shader
@@ -201,10 +251,11 @@ def run_job(job_path: str) -> None:
     with open(job_path, encoding="utf-8") as fh:
         job = json.load(fh)
     mesh = np.load(job["mesh"])
+    primvars = {k[len(PRIMVAR_KEY):]: mesh[k] for k in mesh.files if k.startswith(PRIMVAR_KEY)}
     gltf = os.path.join(os.path.dirname(job_path), "mesh.gltf")
-    write_gltf(gltf, bake_streams(mesh["uv"], mesh["p"], mesh["n"], mesh["rest"], tuple(job["res"])))
+    write_gltf(gltf, bake_streams(mesh["uv"], mesh["p"], mesh["n"], mesh["rest"], tuple(job["res"]), primvars))
     with ruga_display():
-        baker = UvBaker(job, gltf)
+        baker = UvBaker(job, gltf, list(primvars))
         baked = {name: baker.bake(name) for name in job["outputs"]}
     np.savez(job["result"], **baked)
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -91,6 +92,22 @@ def test_genglsl_validates_and_compiles(library, name):
     body = graph.find(f"{name}_genglsl")
     assert {e.get("name"): e.get("interfacename") for e in body.findall("input") if e.get("interfacename")} == \
         {n: n for n in names}
+
+
+@pytest.mark.parametrize("name", ["ruga_wrinkles", "ruga_microstructure"])
+def test_metal_and_vulkan_generate(library, name):
+    """MaterialX's Metal generator (genmsl inherits genglsl) and its Vulkan GLSL generator take each genglsl node
+    as it is; the Vulkan GLSL compiles to SPIR-V, both stages, where glslangValidator is installed."""
+    _, _, report = library
+    skipped = [line for line in report.splitlines() if line.startswith("skipped: Metal and Vulkan")]
+    if skipped:
+        pytest.skip(skipped[0])
+    assert f"generated: Metal (genmsl) shader for node {name} (not compiled: no Metal compiler off macOS)" in report
+    vulkan = f"generated: Vulkan GLSL 4.50 shader for node {name} "
+    if shutil.which("glslangValidator"):
+        assert vulkan + "(compiled to SPIR-V by glslangValidator, after the fix-ups of MaterialX's output)" in report
+    else:
+        assert vulkan + "(not compiled: no glslangValidator (glslang-tools))" in report
 
 
 def test_genglsl_network_compiles(library):

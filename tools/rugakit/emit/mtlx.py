@@ -63,6 +63,7 @@ from ..site.bpyenv import ensure_bpy_site
 from ..site.errors import RugaError
 from ..site.paths import INCLUDE_DIR, REPO_ROOT, RUGA_COMMAND, available_shaders, build_dir
 from .glsl import GLSL_SHADERS, add_implementation, build_glsl, check_glsl
+from .targets import check_targets
 
 LIBRARY = "ruga"
 #: OSL type -> MaterialX type
@@ -432,7 +433,8 @@ def check_library(out_dir: str, data: dict[str, Any], keep: str | None = None) -
         # one shader per node, all its outputs (the last node pulls the whole layered network)
         report += [_compile_generated(gen, ctx, node, work, lib, genosl_include) for node, _info in nodes]
     glsl_shaders = [i for i in shaders if i["name"] in GLSL_SHADERS]  # network order, as the genosl network
-    return report + check_glsl(lib, names, lambda mx_, libs_: _layered_document(mx_, libs_, glsl_shaders))
+    return report + check_glsl(lib, names, lambda mx_, libs_: _layered_document(mx_, libs_, glsl_shaders)) \
+        + check_targets(lib, names)
 
 
 def build_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:

@@ -28,11 +28,12 @@ from .errors import RugaError
 
 
 def ruga_materialx_glsl() -> dict[str, Any]:
-    """The MaterialX modules the GLSL path uses (``mx``, ``gen_shader``, ``gen_glsl``, ``render``,
+    """The MaterialX modules the GLSL path uses (``mx``, ``gen_shader``, ``gen_glsl``, ``gen_msl``, ``render``,
     ``render_glsl``), with a clear error where this MaterialX has no GLSL renderer."""
     try:
         import MaterialX as mx
         from MaterialX import PyMaterialXGenGlsl as gen_glsl
+        from MaterialX import PyMaterialXGenMsl as gen_msl
         from MaterialX import PyMaterialXGenShader as gen_shader
         from MaterialX import PyMaterialXRender as render
         from MaterialX import PyMaterialXRenderGlsl as render_glsl
@@ -40,7 +41,20 @@ def ruga_materialx_glsl() -> dict[str, Any]:
         raise RugaError(f"the GLSL backend needs the PyPI 'MaterialX' wheel with PyMaterialXRenderGlsl ({exc}): "
                         "re-run 'cmake -S . -B build' to install requirements/render.txt, and run it in a "
                         "process that does not put bpy's site first") from None
-    return {"mx": mx, "gen_shader": gen_shader, "gen_glsl": gen_glsl, "render": render, "render_glsl": render_glsl}
+    return {"mx": mx, "gen_shader": gen_shader, "gen_glsl": gen_glsl, "gen_msl": gen_msl, "render": render,
+            "render_glsl": render_glsl}
+
+
+def ruga_glsl_libraries(m: dict[str, Any], libraries: list[str] | None = None) -> tuple[Any, Any]:
+    """MaterialX's standard libraries and then ``libraries`` (file paths) in one document, with the default data
+    search path: (document, search path). ``m``: ruga_materialx_glsl's modules."""
+    mx = m["mx"]
+    search = mx.getDefaultDataSearchPath()
+    libs = mx.createDocument()
+    mx.loadLibraries(mx.getDefaultDataLibraryFolders(), search, libs)
+    for path in libraries or []:
+        mx.loadLibrary(mx.FilePath(path), libs)
+    return libs, search
 
 
 def image_array(image: Any) -> np.ndarray:
@@ -62,12 +76,7 @@ class GlslTarget:
     def __init__(self, width: int, height: int, libraries: list[str] | None = None) -> None:
         m = ruga_materialx_glsl()
         self.m = m
-        mx = m["mx"]
-        self.search = mx.getDefaultDataSearchPath()
-        self.libs = mx.createDocument()
-        mx.loadLibraries(mx.getDefaultDataLibraryFolders(), self.search, self.libs)
-        for path in libraries or []:
-            mx.loadLibrary(mx.FilePath(path), self.libs)
+        self.libs, self.search = ruga_glsl_libraries(m, libraries)
         self.renderer = m["render_glsl"].GlslRenderer.create(width, height, m["render"].BaseType.FLOAT)
         try:
             self.renderer.initialize()

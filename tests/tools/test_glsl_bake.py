@@ -139,9 +139,18 @@ def _check_spread(name: str, osl: np.ndarray, glsl: np.ndarray, both: np.ndarray
     assert rms <= 0.01 * scale, f"{name}: rms {rms:.3g} = {100 * rms / scale:.3f} % of the OSL spread {scale:.3g}"
 
 
-def _check_wrinkles(osl: dict[str, np.ndarray], glsl: dict[str, np.ndarray], res: int, gabor: bool) -> None:
-    """The rules of the module doc for ruga_wrinkles' outputs."""
+def _check_wrinkles(osl: dict[str, np.ndarray], glsl: dict[str, np.ndarray], res: int, gabor: bool,
+                    strain_tolerance: float = 0.0) -> None:
+    """The rules of the module doc for ruga_wrinkles' outputs. With ``strain_tolerance``, the pixels where the
+    backends' strain differs (the compression by more than it, or its direction by more than 1 degree where it
+    exceeds 2 %), at most 1 % of them, are left out (test_glsl_bake_binds_primvars says why the face needs it)."""
     both = _covered(osl, glsl, res)
+    if strain_tolerance:
+        turned = (osl["compression"][..., 0] > 0.02) & \
+            (_angle(osl["compression_dir"], glsl["compression_dir"], signless=True) > 1.0)
+        apart = both & ((np.abs(osl["compression"] - glsl["compression"])[..., 0] > strain_tolerance) | turned)
+        assert apart.sum() <= 0.01 * both.sum(), f"the strain differs at {apart.sum()} of {both.sum()} pixels"
+        both &= ~apart
     _check_spread("height", osl["height"], glsl["height"], both)
 
     w_osl, w_glsl = osl["wrinkle_amount"][..., 0], glsl["wrinkle_amount"][..., 0]
@@ -209,6 +218,9 @@ PRIMVAR_CASES = [
     ("masks", 96, ("--preset", "skin_forehead"), "plain"),
     ("strain:bend_rings", 128, (), "derivatives"),
     ("strain:elbow", 96, ("--frame", "24"), "derivatives"),
+    # the ICT face at the surprise, its painted eye corners and cheeks bound (scenes/face.usda, Catmull-Clark):
+    # its UV charts leave a tenth of the tile uncovered, so the covered pixels are compared too
+    ("face", 128, ("--frame", "7", "--preset", "skin_forehead"), ""),
 ]
 
 
@@ -216,11 +228,22 @@ PRIMVAR_CASES = [
 def test_glsl_bake_binds_primvars(tmp_path, what, res, extra, without):
     """The per-vertex primvars the OSL backend binds (region masks, per-vertex strain) reach the GLSL bake, under
     the same rules; the OSL bake without them (the plane unpainted, or the strain from derivatives) differs from
-    the one with them by far more than the rules allow, so the GLSL bake matches only if it reads them."""
-    scene = _painted_plane(tmp_path) if what == "masks" else _strain_scene(tmp_path, what.split(":")[1])
+    the one with them by far more than the rules allow, so the GLSL bake matches only if it reads them (the face
+    has no such twin: the painted plane shows the masks count).
+
+    The face's strain comes from the derivatives, constant per triangle, and at about 0.6 % of its pixels (at
+    128 px) the two backends' compressions differ by more than 1e-4 (up to 0.02), or its direction by more than
+    a degree: pixel centres that the rasteriser and Blender's bake give to neighbouring triangles, or sliver
+    triangles' ill-conditioned Jacobians (data/ict_face/README.md: stretches of 0.007x-31x at the lip and eyelid
+    rims); such a pixel's height may differ by an sd. Those pixels (at most 1 %) are left out there, the others
+    are held to the rules (measured: height 0.06 % of the sd, bump normals within 0.3 degree)."""
+    scene = (_painted_plane(tmp_path) if what == "masks" else
+             _strain_scene(tmp_path, what.split(":")[1]) if what.startswith("strain:") else what)
     osl = _bake(tmp_path, "osl", scene, res, extra)
     glsl = _bake(tmp_path, "glsl", scene, res, extra)
-    _check_wrinkles(osl, glsl, res, False)
+    _check_wrinkles(osl, glsl, res, False, 0.0 if without else 1e-4)
+    if not without:
+        return
     plain = os.path.join(SCENES, "plane_uniaxial_compress.usda") if without == "plain" else scene
     (tmp_path / "without").mkdir()
     ref = _bake(tmp_path / "without", "osl", plain, res,

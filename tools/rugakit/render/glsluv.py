@@ -30,7 +30,9 @@ The bake document instances the internal node ND_<shader>_genglsl (emit.glsl), w
 inputs take P and N from those streams, ``Pref`` reassembled from its three places and ``st`` from the texture
 coordinate; every other input is bound to its value as a uniform (MaterialX writes uniform defaults into the
 source with six decimals, so values are set exactly after linking). Framebuffer row 0 is v = 0; the arrays are
-flipped to the bake contract's row 0 at the top. Pixels no triangle covers are 0. Blender's bake samples each
+flipped to the bake contract's row 0 at the top. Pixels no triangle covers are 0: the renderer clears to its
+screen colour (which its Python binding cannot set), so a first draw of the constant 1 marks the pixels the mesh
+covers, and the others are zeroed in every output. Blender's bake samples each
 pixel 0.001 and 0.002 pixels past its centre (BLENDER_BAKE_OFFSET); the layout is shifted to sample the same UVs.
 """
 
@@ -230,6 +232,24 @@ class UvBaker:
         self.values["bake_footprint"] = 1  # filter to the footprint a Cycles bake gives the OSL shader
         self.name = name
 
+    def _draw(self, element: Any, label: str, channels: int) -> np.ndarray:
+        """Compile ``element`` (an output of the bake document), set the uniforms, draw and read back (H, W,
+        channels) float32, row 0 at the top."""
+        self.target.compile(element, label)
+        for k, v in self.values.items():
+            self.target.renderer.updateUniform(f"{self.name}_{k}", _uniform_value(self.mx, self.nodedef.getInput(k), v))
+        self.target.renderer.render()
+        img = image_array(self.target.renderer.captureImage(None))
+        return np.ascontiguousarray(img[::-1, :, :channels])
+
+    def coverage(self) -> np.ndarray:
+        """The pixels a triangle covers, (H, W) bool: a draw of the constant 1 against the screen colour."""
+        one = self.doc.addNode("constant", "bake_coverage_one", "float")
+        one.setInputValue("value", 1.0)
+        out = self.doc.addOutput("bake_coverage", "float")
+        out.setNodeName(one.getName())
+        return np.abs(self._draw(out, "bake_coverage", 1)[..., 0] - 1.0) < 0.5
+
     def bake(self, output: str) -> np.ndarray:
         """One output as (H, W, C) float32, row 0 at the top (v = 1)."""
         port = self.nodedef.getOutput(output)
@@ -238,12 +258,7 @@ class UvBaker:
         out = self.doc.getOutput(f"bake_{output}") or self.doc.addOutput(f"bake_{output}", port.getType())
         out.setNodeName(self.name)
         out.setOutputString(output)
-        self.target.compile(out, f"bake_{self.name}_{output}")
-        for k, v in self.values.items():
-            self.target.renderer.updateUniform(f"{self.name}_{k}", _uniform_value(self.mx, self.nodedef.getInput(k), v))
-        self.target.renderer.render()
-        img = image_array(self.target.renderer.captureImage(None))
-        return np.ascontiguousarray(img[::-1, :, :CHANNELS[port.getType()]])
+        return self._draw(out, f"bake_{self.name}_{output}", CHANNELS[port.getType()])
 
 
 def run_job(job_path: str) -> None:
@@ -256,7 +271,8 @@ def run_job(job_path: str) -> None:
     write_gltf(gltf, bake_streams(mesh["uv"], mesh["p"], mesh["n"], mesh["rest"], tuple(job["res"]), primvars))
     with ruga_display():
         baker = UvBaker(job, gltf, list(primvars))
-        baked = {name: baker.bake(name) for name in job["outputs"]}
+        covered = baker.coverage()
+        baked = {name: np.where(covered[..., None], baker.bake(name), np.float32(0)) for name in job["outputs"]}
     np.savez(job["result"], **baked)
 
 

@@ -26,6 +26,9 @@
   response in height, normal and roughness;
 - ``fig7_wrinklemaps.png``: authored wrinkle maps on the face (made by ``ruga wrinklemap`` at the peak frames),
   driven by the compression along each map's direction, beside the procedural folds and with them;
+- ``fig9_face_glsl.png``: the face at the surprise baked by ``ruga bake`` with Fig. 5's parameters through OSL
+  and through GLSL (``--backend glsl``: the genglsl node, the painted regions as vertex streams), and their
+  difference (where no OpenGL can be had, skipped, saying why);
 - ``quickstart_face.png``: the README quickstart's close-up of the face (``ruga render face --beauty --camera
   eye_corner``);
 - ``presets/<preset>.png``: one thumbnail per preset of shaders/presets.json (wrinkles and microstructure on the
@@ -48,10 +51,13 @@ from ..author import wrinklemap
 from ..author.scenes import ELBOW_VIEWS, FACE_VIEWS
 from ..contract.interface import ShaderInterface
 from ..contract.presets import load_presets, preset_values, region_values
-from ..io.sheet import contact_sheet, save_gif, save_image, to_display
+from ..io.exr import read_exr
+from ..io.sheet import contact_sheet, display_data, save_gif, save_image, to_display
 from ..io.usdmesh import read_stage
-from ..render import render
+from ..render import bake, render
+from ..render.glslbake import library_dir
 from ..render.harness import Session
+from ..site.display import ruga_gl_missing
 from ..site.errors import RugaError
 from ..site.paths import DATA_DIR, SCENES_DIR, available_shaders, build_dir
 from ..site.progress import note, track
@@ -215,6 +221,13 @@ def preset_thumbnails(session: Any, out: str, w: int, h: int, spp: int) -> list[
     return paths
 
 
+def face_params(wr: Any) -> dict[str, Any]:
+    """Fig. 5's wrinkles: the forehead skin preset, the eye corners (region) as skin_eyes, the cheeks (region2) as
+    skin_cheek."""
+    return {**preset_values(wr, "skin_forehead"), **region_values(wr, "region_", "skin_eyes"),
+            **region_values(wr, "region2_", "skin_cheek")}
+
+
 def fig5_face(out: str, w: int, h: int, spp: int) -> str:
     """The ICT face: neutral / surprise / smile, without and with the physical folds, and the tension map.
 
@@ -224,8 +237,7 @@ def fig5_face(out: str, w: int, h: int, spp: int) -> str:
     from PIL import Image  # Pillow: only where an image is written
 
     wr = ShaderInterface.load("ruga_wrinkles")
-    params = {**preset_values(wr, "skin_forehead"), **region_values(wr, "region_", "skin_eyes"),
-              **region_values(wr, "region2_", "skin_cheek")}
+    params = face_params(wr)
     scene = FACE_REGIONS if os.path.exists(FACE_REGIONS) else FACE
     session = Session()
     stage = read_stage(scene, 1.0)
@@ -328,6 +340,61 @@ def fig7_wrinklemaps(out: str, res: int, spp: int) -> str:
     return path
 
 
+def _shaded(normal: np.ndarray) -> np.ndarray:
+    """A bump normal lit by FACE_SUN (Lambert, white at normal incidence), (H, W, 1)."""
+    light = -np.asarray(FACE_SUN, dtype=np.float64) / np.linalg.norm(FACE_SUN)
+    return np.clip(normal[..., :3] @ light, 0.0, 1.0)[..., None]
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    """Vectors along the last axis, normalised (zero stays zero)."""
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-30)
+
+
+def _covered_box(data: np.ndarray) -> tuple[slice, slice]:
+    """The rows and columns of the pixels a bake covers (non-zero), with a few pixels' margin."""
+    rows, cols = np.nonzero(np.abs(data).sum(-1) > 0)
+    if not len(rows):
+        raise RugaError("the face bake covers no pixel of the UV tile")
+    pad = 4
+    return (slice(max(rows.min() - pad, 0), rows.max() + pad + 1), slice(max(cols.min() - pad, 0), cols.max() + pad + 1))
+
+
+def fig9_face_glsl(out: str, res: int) -> str:
+    """The ICT face at the surprise (frame 7, the forehead lines) baked by one ``ruga bake`` command with Fig. 5's
+    parameters (face_params: the painted regions bound as primvars) through OSL and through GLSL, the UV tile
+    1001 cropped to the face: the height and the bump normal lit by FACE_SUN, each beside the other backend's and
+    their difference (|height difference| 100x, white at 1 % of the height's 99.5th percentile, the normals' angle
+    white at 0.5 degree)."""
+    wr = ShaderInterface.load("ruga_wrinkles")
+    argv = ["face", "--frame", "7", "--shader", "ruga_wrinkles", "--res", str(res)]
+    for k, v in face_params(wr).items():
+        argv += ["--param", f"{k}={' '.join(map(str, v)) if isinstance(v, (list, tuple)) else v}"]
+    baked = {}
+    for backend in ("osl", "glsl"):
+        files = {o: os.path.join(out, f".fig9_{backend}_{o}.exr") for o in ("height", "bump_normal")}
+        _cli(bake, [*argv, "--backend", backend, *[a for o, f in files.items() for a in ("-o", f"{o}={f}")]])
+        baked[backend] = {o: read_exr(f).astype(np.float64) for o, f in files.items()}
+        for f in files.values():
+            os.unlink(f)
+    osl, glsl = baked["osl"], baked["glsl"]
+    box = _covered_box(osl["bump_normal"])
+    covered = np.abs(osl["bump_normal"]).sum(-1) > 0
+    peak = float(np.percentile(np.abs(osl["height"][covered]), 99.5)) or 1.0  # a few sliver pixels spike
+    heights, note_ = display_data([osl["height"][box], glsl["height"][box]], 0.5 / peak)
+    diff = to_display(np.abs(glsl["height"] - osl["height"])[box] * 100.0 / peak)
+    angle = np.degrees(np.arccos(np.clip((_unit(osl["bump_normal"]) * _unit(glsl["bump_normal"])).sum(-1), -1, 1)))
+    angle[~covered] = 0.0
+    tiles = [*heights, diff, to_display(_shaded(osl["bump_normal"])[box]), to_display(_shaded(glsl["bump_normal"])[box]),
+             to_display(angle[box][..., None] / 0.5)]
+    labels = [f"OSL: height ({note_})", "GLSL: height", "|GLSL - OSL| height, x100 (white: 1 % of the peak)",
+              "OSL: bump normal, lit", "GLSL: bump normal, lit", "angle between them (white: 0.5 deg)"]
+    path = os.path.join(out, "fig9_face_glsl.png")
+    save_image(contact_sheet(tiles, labels, 3, f"ICT face at the surprise (frame 7), UV tile 1001 at {res} px: one "
+                             "ruga bake command through OSL and through GLSL (--backend glsl)"), path)
+    return path
+
+
 def _steps(args: argparse.Namespace, out: str, session: Any, wrinkles: Any, scene: str) -> list[tuple[str, Any]]:
     """The demo's figures in order: (what, a function returning the paths it wrote)."""
     k = 2 if args.quick else 1
@@ -362,6 +429,13 @@ def _steps(args: argparse.Namespace, out: str, session: Any, wrinkles: Any, scen
         steps.append(("Fig. 5: the face", lambda: [fig5_face(out, 320 // k, 320 // k, 8 // k)]))
         steps.append(("the quickstart's close-up", lambda: quickstart_face(out)))
         steps.append(("Fig. 7: authored wrinkle maps", lambda: [fig7_wrinklemaps(out, 320 // k, 8 // k)]))
+        missing = ruga_gl_missing()
+        if missing is None and not os.path.isfile(os.path.join(library_dir(), "genglsl", "mx_ruga_wrinkles.glsl")):
+            missing = "no genglsl library in the build (no C preprocessor: tools/install-gl-deps installs cpp)"
+        if missing is None:
+            steps.append(("Fig. 9: the face through OSL and GLSL", lambda: [fig9_face_glsl(out, 384 // k)]))
+        else:
+            _log(f"Fig. 9 skipped: {missing}")
     else:
         _log(f"Fig. 5 skipped: {FACE} is not here")
     return steps

@@ -357,7 +357,8 @@ def _covered_box(data: np.ndarray) -> tuple[slice, slice]:
     if not len(rows):
         raise RugaError("the face bake covers no pixel of the UV tile")
     pad = 4
-    return (slice(max(rows.min() - pad, 0), rows.max() + pad + 1), slice(max(cols.min() - pad, 0), cols.max() + pad + 1))
+    return (slice(max(rows.min() - pad, 0), rows.max() + pad + 1),
+            slice(max(cols.min() - pad, 0), cols.max() + pad + 1))
 
 
 def fig9_face_glsl(out: str, res: int) -> str:
@@ -385,8 +386,8 @@ def fig9_face_glsl(out: str, res: int) -> str:
     diff = to_display(np.abs(glsl["height"] - osl["height"])[box] * 100.0 / peak)
     angle = np.degrees(np.arccos(np.clip((_unit(osl["bump_normal"]) * _unit(glsl["bump_normal"])).sum(-1), -1, 1)))
     angle[~covered] = 0.0
-    tiles = [*heights, diff, to_display(_shaded(osl["bump_normal"])[box]), to_display(_shaded(glsl["bump_normal"])[box]),
-             to_display(angle[box][..., None] / 0.5)]
+    lit = [to_display(_shaded(b["bump_normal"])[box]) for b in (osl, glsl)]
+    tiles = [*heights, diff, *lit, to_display(angle[box][..., None] / 0.5)]
     labels = [f"OSL: height ({note_})", "GLSL: height", "|GLSL - OSL| height, x100 (white: 1 % of the peak)",
               "OSL: bump normal, lit", "GLSL: bump normal, lit", "angle between them (white: 0.5 deg)"]
     path = os.path.join(out, "fig9_face_glsl.png")

@@ -16,8 +16,8 @@ each stream carries:
     TEXCOORD_0  (u, v, Pref.z)             loaded without MaterialX's v flip
     COLOR_0     (P.x, P.y, P.z, Pref.x)    the deformed position (world space, as OSL's P)
     NORMAL      N                          the shading normal (world space, unit)
-    COLOR_0_<name>                         one per primvar the harness binds (a region mask, a strain vector;
-                (value, 0, 0) or (x, y, z)) glslbake.corner_arrays), in the order of PRIMVAR_INPUTS
+    COLOR_0_<name> (m, 0, 0) or (x, y, z)  one per primvar the harness binds (a region mask m, a strain
+                                           vector: glslbake.corner_arrays), written in PRIMVAR_INPUTS' order
 
 A primvar would reach a MaterialX node through a ``geompropvalue`` of its name (``ruga mtlx --check`` compiles
 the nodes bound so), which reads the mesh stream ``i_geomprop_<name>``; MaterialX's glTF loader makes no such
@@ -46,9 +46,9 @@ from typing import Any
 
 import numpy as np
 
+from ..contract.wiring import PRIMVAR_INPUTS
 from ..site.display import ruga_display
 from ..site.errors import RugaError
-from ..contract.wiring import PRIMVAR_INPUTS
 from ..site.glsl import GlslTarget, image_array
 
 #: MaterialX output type -> channels the bake keeps
@@ -145,7 +145,7 @@ def _primvars(doc: Any, node: Any, nodedef: Any, names: list[str]) -> list[str]:
 
 def _geometry(doc: Any, node: Any) -> None:
     """Connect the node's position, normal, Pref and st to the mesh streams (module doc)."""
-    def add(category: str, name: str, kind: str, **inputs: Any) -> Any:
+    def add(category: str, name: str, kind: str, **inputs: Any) -> Any:  # a node of this document
         return _add_node(doc, category, name, kind, **inputs)
 
     add("geomcolor", "stream_color", "color4", index=0)

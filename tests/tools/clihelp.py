@@ -7,6 +7,9 @@ from __future__ import annotations
 import os
 import subprocess
 
+import numpy as np
+
+from rugakit.io.usdmesh import read_stage
 from rugakit.render.commands import run_ruga
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -28,3 +31,23 @@ def compile_probe(tmp_path, name: str = "probe") -> str:
     proc = ruga("oslc", "-I", INCLUDE, "-o", oso, os.path.join(DATA, f"{name}.osl"))
     assert proc.returncode == 0, proc.stderr
     return oso
+
+
+def painted_layer(scene: str, masks, path) -> str:
+    """A layer over ``scene`` (its first mesh) at ``path`` holding vertex float primvars: ``masks(unit)`` gives
+    {name: values per point} from the rest points in the unit square of their bounding box, (N, 3) in [0, 1]."""
+    md = read_stage(scene).meshes[0]
+    lo, hi = md.rest.min(axis=0), md.rest.max(axis=0)
+    values = masks((md.rest - lo) / np.maximum(hi - lo, 1e-30))
+    parts = md.path.strip("/").split("/")
+    text = f"#usda 1.0\n(\n    subLayers = [@{scene}@]\n)\n"
+    for depth, prim in enumerate(parts):
+        text += "    " * depth + f'over "{prim}"\n' + "    " * depth + "{\n"
+    for name, v in values.items():
+        text += "    " * len(parts) + (f"float[] primvars:{name} = [{', '.join(f'{x:.6g}' for x in v)}] "
+                                      '(interpolation = "vertex")\n')
+    for depth in reversed(range(len(parts))):
+        text += "    " * depth + "}\n"
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(text)
+    return str(path)

@@ -38,7 +38,7 @@ import sys
 import numpy as np
 import pytest
 
-from clihelp import REPO, SCENES, ruga
+from clihelp import REPO, SCENES, painted_layer, ruga
 from rugakit.io.exr import read_exr
 from rugakit.io.usdmesh import read_stage
 from rugakit.render.glslbake import corner_arrays, library_dir
@@ -184,23 +184,10 @@ def _painted_plane(tmp_path) -> str:
     """plane_uniaxial_compress with two painted masks as vertex primvars over it: ``region`` a ramp across x (0 to 1)
     and ``region2`` a band along y (0.8 at its middle), so the three materials (the forehead's, region's periorbital
     and region2's cheek skin under the physical response) blend across the plane."""
-    scene = os.path.join(SCENES, "plane_uniaxial_compress.usda")
-    md = read_stage(scene).meshes[0]
-    lo, hi = md.rest.min(axis=0), md.rest.max(axis=0)
-    unit = (md.rest - lo) / np.maximum(hi - lo, 1e-30)  # the rest plane in [0, 1] along x and y
-    masks = {"region": unit[:, 0], "region2": 0.8 * np.exp(-((unit[:, 1] - 0.5) / 0.2) ** 2)}
-    parts = md.path.strip("/").split("/")
-    text = f"#usda 1.0\n(\n    subLayers = [@{scene}@]\n)\n"
-    for depth, prim in enumerate(parts):
-        text += "    " * depth + f'over "{prim}"\n' + "    " * depth + "{\n"
-    for name, values in masks.items():
-        text += "    " * len(parts) + (f"float[] primvars:{name} = [{', '.join(f'{v:.6g}' for v in values)}] "
-                                      '(interpolation = "vertex")\n')
-    for depth in reversed(range(len(parts))):
-        text += "    " * depth + "}\n"
-    path = tmp_path / "painted_plane.usda"
-    path.write_text(text)
-    return str(path)
+    return painted_layer(os.path.join(SCENES, "plane_uniaxial_compress.usda"),
+                         lambda unit: {"region": unit[:, 0],
+                                       "region2": 0.8 * np.exp(-((unit[:, 1] - 0.5) / 0.2) ** 2)},
+                         tmp_path / "painted_plane.usda")
 
 
 def _strain_scene(tmp_path, scene: str) -> str:

@@ -12,7 +12,7 @@ import sys
 import numpy as np
 import pytest
 
-from clihelp import REPO, SCENES, ruga
+from clihelp import REPO, SCENES, painted_layer, ruga
 
 sys.path.insert(0, os.path.join(REPO, "tools"))
 from rugakit.io.exr import read_exr, write_exr  # noqa: E402
@@ -61,6 +61,22 @@ def test_good_maps_pass(tmp_path, files):
     proc, out = _bake(tmp_path, f"map2={files['grey']}", f"map3={files['rgb']}", "map3_type=normal")
     assert proc.returncode == 0, proc.stderr
     assert read_exr(str(out)).max() > 0.99  # the x map under x compression
+
+
+def test_a_map_region_primvar_is_bound(tmp_path, files):
+    """A mesh's ``map2_region`` primvar reaches Map 2 Region as a renderer binds a primvar by name: painted as a
+    ramp across the plane (0 at one edge, 1 at the other), map 2's weight under the plane's full x compression
+    follows it, where without the primvar it is 1 everywhere."""
+    scene = painted_layer(PLANE, lambda unit: {"map2_region": unit[:, 0]}, tmp_path / "painted.usda")
+    out = tmp_path / "w.exr"
+    proc = ruga("bake", scene, "--shader", "ruga_wrinklemaps", "--res", "16", "--param", f"map2={files['grey']}",
+                "-o", f"weight2={out}")
+    assert proc.returncode == 0, proc.stderr
+    w = read_exr(str(out))[..., 0].astype(np.float64)
+    cols = w.mean(axis=0)
+    ramp = (np.arange(16) + 0.5) / 16  # the ramp at the pixel centres (the plane fills its UV tile)
+    assert np.abs(np.sort(cols) - ramp).max() < 0.05, cols
+    assert abs(np.corrcoef(cols, ramp)[0, 1]) > 0.99, cols
 
 
 @pytest.mark.parametrize("angle", [0.0, 30.0, 90.0, 135.0])

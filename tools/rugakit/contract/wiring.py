@@ -10,11 +10,11 @@ nodes and object it is given). What it wires:
   the rest-pose attribute, its ``st`` input from a UV Map node. Under Cycles a shader's own
   ``getattribute()`` sees a mesh attribute only when some node of the material requests it, so the
   attribute must be named here (see :func:`rest_attribute`);
-- primvar inputs: a mesh attribute named as a Script node input of :data:`PRIMVAR_INPUTS` — the
-  painted region masks (``region``, ``region2``) and the per-vertex strain (``strain_diag``, ``strain_offdiag``,
-  ``strain_curvature``; ``tools/ruga strain``): the USD primvars of those names, or a user's attribute — feeds
-  that input through an Attribute node (:func:`bind_primvars`), as a renderer binds a primvar to a
-  ``lockgeom = 0`` parameter;
+- primvar inputs: a mesh attribute named as a Script node input of :data:`PRIMVAR_INPUTS` — the painted region
+  masks (``region``, ``region2``; ruga_wrinklemaps' ``map1_region`` ... ``map4_region``) and the per-vertex strain
+  (``strain_diag``, ``strain_offdiag``, ``strain_curvature``; ``tools/ruga strain``): the USD primvars of those
+  names, or a user's attribute — feeds that input through an Attribute node (:func:`bind_primvars`), as a
+  renderer binds a primvar to a ``lockgeom = 0`` parameter;
 - layering: a later shader's inputs from an earlier one's outputs (the (input, output) pairs of the network rules' ``layer_connections``, network.py);
 - the Principled BSDF: the preset's ``material`` values (``sockets``, network.MATERIAL_SOCKETS), the last
   layer's ``bump_normal`` into Normal and, with bump-to-roughness, its ``roughness`` into Roughness,
@@ -32,8 +32,9 @@ from .network import layer_connections
 REST_NAMES = ("Pref", "__Pref", "pref", "rest_position")
 #: Blender's own rest attribute (Object.add_rest_position_attribute: positions before shape keys and modifiers).
 BLENDER_REST = "rest_position"
-#: Mesh attributes that feed the ruga_wrinkles inputs of the same name (the painted skin regions).
-MASK_NAMES = ("region", "region2")
+#: Mesh attributes that feed the inputs of the same name: the painted skin regions of ruga_wrinkles and the
+#: per-map regions of ruga_wrinklemaps (Map N Region).
+MASK_NAMES = ("region", "region2", "map1_region", "map2_region", "map3_region", "map4_region")
 #: Mesh attributes of the per-vertex Green-Lagrange strain (rugakit.author.strain) that feed the ruga_wrinkles inputs of
 #: the same name (strain_source: continuous strain across triangles).
 STRAIN_TENSOR = ("strain_diag", "strain_offdiag")  # the tensor's two (both or neither)

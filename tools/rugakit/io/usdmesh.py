@@ -13,8 +13,9 @@ The contract (what :func:`read_stage` accepts):
   (``point3f[]``, vertex interpolation, one value per point); without any, the rest pose is ``points`` at the
   stage's start time code, and a note says so;
 - optional painted region masks: the float primvars of :data:`MASK_PRIMVARS` (``primvars:region`` and
-  ``primvars:region2``, ``vertex`` interpolation, one value per point; the wrinkles' Region Mask and Region 2 Mask,
-  matched by name as a renderer binds a primvar to a ``lockgeom = 0`` parameter) land in :attr:`MeshData.masks`;
+  ``primvars:region2``, the wrinkles' Region Mask and Region 2 Mask, and ``primvars:map1_region`` ...
+  ``map4_region``, the wrinkle maps' regions; ``vertex`` interpolation, one value per point, matched by name as a
+  renderer binds a primvar to a ``lockgeom = 0`` parameter) land in :attr:`MeshData.masks`;
 - optional per-vertex strain: the vector primvars of :data:`STRAIN_PRIMVARS` and :data:`STRAIN_CURVATURE`
   (``vertex`` interpolation, one value per point, at the frame; ``tools/ruga strain`` authors them) land in
   :attr:`MeshData.strain`; the harness binds them to the ruga_wrinkles parameters of their names.
@@ -45,7 +46,6 @@ from ..site.bpyenv import ensure_bpy_site
 from ..site.errors import RugaError
 from .atomic import atomic_output
 
-#: Float primvars read as painted masks, named as the ruga_wrinkles parameters they feed.
 _FLOAT2_TYPES = ("GfVec2f", "GfVec2d", "GfVec2h")  # float2/texCoord2f and their double/half forms
 _FLOAT3_TYPES = ("GfVec3f", "GfVec3d", "GfVec3h")
 

@@ -19,6 +19,7 @@ import pytest
 
 from rugakit.evaluate import control, fit, fit_objective, fit_results, fit_setup, fit_workers
 from rugakit.site.paths import resolve_shader
+from rugakit.contract.interface import ShaderInterface
 from rugakit.contract.presets import load_presets
 from test_iqa import DATA, SKIN, one_line_error, tool
 
@@ -56,7 +57,12 @@ def test_fit_writes_a_preset_entry(fitted):
     assert set(entry) == set(base), "not the shape of a presets.json entry"
     assert isinstance(entry["description"], str) and "ruga fit" in entry["description"]
     assert entry["ruga_wrinkles"] == base["ruga_wrinkles"]
-    assert list(entry["ruga_microstructure"]) == list(base["ruga_microstructure"])
+    fitted_micro = entry["ruga_microstructure"]
+    iface = ShaderInterface.load("ruga_microstructure")
+    assert not iface.unread(fitted_micro), "the entry carries values its settings do not read"
+    start = base["ruga_microstructure"]
+    read = [k for k, v in start.items() if k not in iface.unread({**fitted_micro, k: v})]
+    assert [k for k in fitted_micro if k in start] == read  # the start preset's that the fit's settings read, in order
     proc = tool("info", "--json", "ruga_microstructure")
     params = {p["name"]: p for p in json.loads(proc.stdout) if not p["output"]}
     for k, v in entry["ruga_microstructure"].items():

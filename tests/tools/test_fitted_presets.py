@@ -24,6 +24,7 @@ import pytest
 
 from rugakit.evaluate import control, fit_objective, fit_results, fit_setup, fit_workers
 from rugakit.site.paths import REPO_ROOT, resolve_shader
+from rugakit.contract.interface import ShaderInterface
 from rugakit.contract.presets import load_presets
 from rugakit.evaluate.texstats import Capture
 
@@ -233,10 +234,15 @@ def test_shipped_skin_preset_is_the_committed_refit():
     with open(REFIT, encoding="utf-8") as fh:
         refit = json.load(fh)
     shipped = {k: v for k, v in load_presets()["skin"]["ruga_microstructure"].items() if k not in NOT_FITTED}
-    assert shipped == refit["shipped"]
+    iface = ShaderInterface.load("ruga_microstructure")
+
+    def read(params: dict) -> dict:  # less the values the settings do not read (no preset carries those)
+        return {k: v for k, v in params.items() if k not in iface.unread(params)}
+
+    assert shipped == read(refit["shipped"])
     with open(os.path.join(DATA, "fit", "skin_refit_start.json"), encoding="utf-8") as fh:
         start = json.load(fh)["ruga_microstructure"]
-    assert {**start, **refit["fitted"], **refit["chosen"]} == shipped
+    assert read({**start, **refit["fitted"], **refit["chosen"]}) == shipped
     assert shipped["furrow_measure"] == "distance" and shipped["pore_placement"] == "junctions"
     # furrows at least 40 um wide at half depth, the finer octave's inside the canyons' 10-25 um (Drutis et al. 2014)
     primary = shipped["sigma_t"] / shipped["cell_density"]

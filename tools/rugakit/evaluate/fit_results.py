@@ -17,10 +17,13 @@ from .fit_workers import References
 
 
 def preset_entry(fs: FitSetup, best: dict[str, Any], summary: str) -> dict[str, Any]:
-    """A presets.json entry: the base preset with the shader's parameters replaced by the fitted ones."""
+    """A presets.json entry: the base preset with the shader's parameters replaced by the fitted ones, less those
+    the fitted settings do not read (their ``read_when``: a preset carries no value its settings ignore)."""
     entry = {k: v for k, v in fs.preset.items()}
-    params = best["params"]  # in the preset's order (the log stores sorted keys)
-    entry[fs.iface.name] = {**{k: params[k] for k in fs.base if k in params}, **params}
+    params = best["params"]
+    merged = {**{k: params[k] for k in fs.base if k in params}, **params}  # in the preset's order
+    unread = fs.iface.unread(merged)
+    entry[fs.iface.name] = {k: v for k, v in merged.items() if k not in unread}
     entry["description"] = summary
     return entry
 

@@ -61,6 +61,7 @@ from ..contract.network import layer_connections, network_order
 from ..io.atomic import atomic_output
 from ..site.bpyenv import ensure_bpy_site
 from ..site.errors import RugaError
+from ..site.glsl import ruga_materialx_libraries
 from ..site.paths import INCLUDE_DIR, REPO_ROOT, RUGA_COMMAND, available_shaders, build_dir
 from .glsl import GLSL_SHADERS, add_implementation, build_glsl, check_glsl
 from .targets import check_targets
@@ -298,13 +299,6 @@ def build_library(data: dict[str, Any], out_dir: str) -> list[str]:
     return written
 
 
-def _stdlib(mx: Any) -> tuple[Any, Any]:
-    search = mx.getDefaultDataSearchPath()
-    libs = mx.createDocument()
-    mx.loadLibraries(mx.getDefaultDataLibraryFolders(), search, libs)
-    return libs, search
-
-
 def _no_pragma_once(text: str) -> str:
     """Drop ``#pragma once`` lines. ``tools/ruga oslc`` inlines every header into one file (each once), where
     the embedded OSL 1.14 compiler crashes (SIGSEGV) on a ``#pragma once`` — MaterialX's genosl headers have
@@ -403,7 +397,7 @@ def check_library(out_dir: str, data: dict[str, Any], keep: str | None = None) -
     from MaterialX import PyMaterialXGenShader as mx_gen_shader
 
     lib = os.path.join(out_dir, LIBRARY)
-    libs, search = _stdlib(mx)
+    libs, search = ruga_materialx_libraries(mx)
     report = _validate_files(mx, lib, libs)
     mx.loadLibrary(mx.FilePath(os.path.join(lib, "ruga_defs.mtlx")), libs)
     mx.loadLibrary(mx.FilePath(os.path.join(lib, "genosl", "ruga_genosl_impl.mtlx")), libs)

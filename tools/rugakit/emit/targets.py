@@ -31,7 +31,7 @@ import tempfile
 from typing import Any
 
 from ..site.errors import RugaError
-from ..site.glsl import ruga_glsl_libraries, ruga_materialx_glsl
+from ..site.glsl import ruga_materialx_glsl, ruga_materialx_libraries
 from .glsl import GLSL_SHADERS, node_output
 
 #: the validator that compiles Vulkan GLSL to SPIR-V
@@ -76,8 +76,8 @@ def check_targets(lib: str, names: list[str]) -> list[str]:
     if not names or not os.path.isfile(os.path.join(genglsl, "ruga_genglsl_impl.mtlx")):
         return [f"skipped: Metal and Vulkan GLSL (no genglsl library in {genglsl})"] if names else []
     m = ruga_materialx_glsl()
-    libs, search = ruga_glsl_libraries(m, [os.path.join(lib, "ruga_defs.mtlx"),
-                                           os.path.join(genglsl, "ruga_genglsl_impl.mtlx")])
+    libs, search = ruga_materialx_libraries(m["mx"], [os.path.join(lib, "ruga_defs.mtlx"),
+                                                      os.path.join(genglsl, "ruga_genglsl_impl.mtlx")])
     generators = {"Metal (genmsl)": m["gen_msl"].MslShaderGenerator.create(),
                   "Vulkan GLSL 4.50": m["gen_glsl"].VkShaderGenerator.create()}
     report = []

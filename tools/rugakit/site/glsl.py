@@ -45,10 +45,10 @@ def ruga_materialx_glsl() -> dict[str, Any]:
             "render_glsl": render_glsl}
 
 
-def ruga_glsl_libraries(m: dict[str, Any], libraries: list[str] | None = None) -> tuple[Any, Any]:
+def ruga_materialx_libraries(mx: Any, libraries: list[str] | None = None) -> tuple[Any, Any]:
     """MaterialX's standard libraries and then ``libraries`` (file paths) in one document, with the default data
-    search path: (document, search path). ``m``: ruga_materialx_glsl's modules."""
-    mx = m["mx"]
+    search path: (document, search path). ``mx``: the MaterialX module (the PyPI wheel's for the GLSL path,
+    bpy's for genosl)."""
     search = mx.getDefaultDataSearchPath()
     libs = mx.createDocument()
     mx.loadLibraries(mx.getDefaultDataLibraryFolders(), search, libs)
@@ -76,7 +76,7 @@ class GlslTarget:
     def __init__(self, width: int, height: int, libraries: list[str] | None = None) -> None:
         m = ruga_materialx_glsl()
         self.m = m
-        self.libs, self.search = ruga_glsl_libraries(m, libraries)
+        self.libs, self.search = ruga_materialx_libraries(m["mx"], libraries)
         self.renderer = m["render_glsl"].GlslRenderer.create(width, height, m["render"].BaseType.FLOAT)
         try:
             self.renderer.initialize()

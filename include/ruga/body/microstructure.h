@@ -300,31 +300,28 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
     if (!isfinite(footprint))
         footprint = 0.0;
 
-    // Domain distortion (vector fBm in cells), its octaves filtered by the footprint.
+    // Domain distortion (vector fBm in cells), its octaves filtered by the footprint, and the distorted domain's
+    // screen derivatives: OSL differentiates the fBm; GLSL's Dx and Dy would difference it across the pixel quad,
+    // so there the fBm's derivatives are taken along Dx(q) and Dy(q) (ruga_fbm_derivative).
     point qd = q;
-    if (dis.distortion > 0.0 && dis.distortion_octaves > 0) {
-        float ds = max(dis.distortion_scale, 1e-3);
-        point pn = q * ds;
-        float var = RUGA_BOX_VARIANCE * (footprint * ds) * (footprint * ds);
-        vector w = uv_space != 0 ? ruga_fbm2(pn, dis.distortion_octaves, dis.distortion_lacunarity, dis.distortion_gain,
-                                        cl.seed, var)
-                            : ruga_fbm3(pn, dis.distortion_octaves, dis.distortion_lacunarity, dis.distortion_gain,
-                                        cl.seed, var);
-        qd = q + dis.distortion * w;
-    }
-    vector dqdx = Dx(qd), dqdy = Dy(qd);  // the warp's Jacobian included (OSL differentiates the fBm)
-#ifdef RUGA_GLSL  // the fBm's derivatives along Dx(q) and Dy(q) (ruga_fbm_derivative), not across the pixel quad
+    vector dqdx = dqx, dqdy = dqy;
     if (dis.distortion > 0.0 && dis.distortion_octaves > 0) {
         float ds = max(dis.distortion_scale, 1e-3);
         float var = RUGA_BOX_VARIANCE * (footprint * ds) * (footprint * ds);
+        qd = q + dis.distortion * ruga_fbm(q * ds, dims, dis.distortion_octaves, dis.distortion_lacunarity,
+                                           dis.distortion_gain, cl.seed, var);
+#ifdef RUGA_GLSL
         dqdx = dqx + dis.distortion * ruga_fbm_derivative(q * ds, dqx * ds, dims, dis.distortion_octaves,
                                                           dis.distortion_lacunarity, dis.distortion_gain, cl.seed,
                                                           var);
         dqdy = dqy + dis.distortion * ruga_fbm_derivative(q * ds, dqy * ds, dims, dis.distortion_octaves,
                                                           dis.distortion_lacunarity, dis.distortion_gain, cl.seed,
                                                           var);
-    }
+#else
+        dqdx = Dx(qd);
+        dqdy = Dy(qd);
 #endif
+    }
 
     // Eq. 6 per octave, in a multiplicative cascade (ruga_micro_octave), one call per octave.
     ruga_micro_octave_setup os;

@@ -61,6 +61,13 @@ vector ruga_fbm2(point p, int octaves, float lacunarity, float gain, int seed, f
     return norm > 0.0 ? sum / norm : vector(0);
 }
 
+// ruga_fbm2 (dims 2) or ruga_fbm3 at p.
+vector ruga_fbm(point p, int dims, int octaves, float lacunarity, float gain, int seed, float var)
+{
+    return dims == 2 ? ruga_fbm2(p, octaves, lacunarity, gain, seed, var)
+                     : ruga_fbm3(p, octaves, lacunarity, gain, seed, var);
+}
+
 #ifdef RUGA_GLSL
 // GLSL's Dx and Dy are finite differences over the pixel quad, where OSL differentiates the fBm exactly: the fBm's
 // derivative along the step dp (noise units), by central differences a fraction of the step apart.
@@ -68,11 +75,8 @@ vector ruga_fbm_derivative(point p, vector dp, int dims, int octaves, float lacu
                            float var)
 {
     float h = 0.125;
-    vector a = dims == 2 ? ruga_fbm2(p + h * dp, octaves, lacunarity, gain, seed, var)
-                         : ruga_fbm3(p + h * dp, octaves, lacunarity, gain, seed, var);
-    vector b = dims == 2 ? ruga_fbm2(p - h * dp, octaves, lacunarity, gain, seed, var)
-                         : ruga_fbm3(p - h * dp, octaves, lacunarity, gain, seed, var);
-    return (a - b) / (2.0 * h);
+    return (ruga_fbm(p + h * dp, dims, octaves, lacunarity, gain, seed, var)
+            - ruga_fbm(p - h * dp, dims, octaves, lacunarity, gain, seed, var)) / (2.0 * h);
 }
 #endif
 

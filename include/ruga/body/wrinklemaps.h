@@ -14,7 +14,9 @@
 // ruga_wrinklemaps_shade() takes the shader's inputs and outputs in the structs below, whose fields carry the
 // parameters' names (shaders/ruga_wrinklemaps.osl documents each; one RUGA_WRINKLE_MAP_PARAMETERS block per map),
 // the four maps' parameters gathered into one array per parameter, and writes every output.
-// RUGA_WRINKLEMAPS_SHADE() calls it from the parameters in scope (host/parameters.h).
+// RUGA_WRINKLEMAPS_SHADE() calls it from the parameters in scope (host/parameters.h). In GLSL, which has no file
+// names, each map arrives as the host's textures (RUGA_MAP_TEXTURE_PARAMS: one tile, no UDIM) with what OSL asks
+// the texture system about its file as inputs (RUGA_MAP_HOST_IN; tools/rugakit/emit/glsl.py, HOST_INPUTS).
 
 #ifndef RUGA_BODY_WRINKLEMAPS_H
 #define RUGA_BODY_WRINKLEMAPS_H
@@ -31,6 +33,7 @@
 #define RUGA_WEIGHT_MULTIPLY 1
 #define RUGA_WEIGHT_EXTERNAL 2
 
+#ifndef RUGA_GLSL
 // The angle (radians, from +s towards +t in UV space) map i answers along: its own parameter, or with
 // direction "map" the angle its file f (st's tile of it, ruga_map_tile) records (tools/ruga wrinklemap: metadata
 // ruga:compression_angle, in degrees), falling back to the parameter when the file has none.
@@ -44,6 +47,7 @@ float ruga_map_angle(string f, int from_map, float angle_deg)
     }
     return radians(a);
 }
+#endif
 
 // The four maps' parameters, one array per parameter: map_F[I] is the parameter mapN_F of map N = I + 1 (pages
 // Map 1-4).
@@ -61,6 +65,12 @@ struct ruga_wrinklemaps_map_inputs {
     string map_curve[RUGA_MAPS];
     float map_gamma[RUGA_MAPS];
     float map_external[RUGA_MAPS];
+#ifdef RUGA_GLSL  // what OSL asks the texture system, from the host (the GLSL-only inputs of emit/glsl.py)
+    int map_channels[RUGA_MAPS];  // mapN_channels: the bound map's channel count, 0 for none
+    int map_angle_recorded[RUGA_MAPS];  // mapN_angle_recorded: 1 where the map's file records its direction
+    float map_recorded_angle[RUGA_MAPS];  // mapN_recorded_angle: that direction, in degrees
+    int map_mask_bound[RUGA_MAPS];  // mapN_mask_bound: 1 where a mask texture is bound
+#endif
 };
 
 // Map N's parameters into the arrays' entry I = N - 1: map_F[I] from mapN_F, field and parameter from the one
@@ -71,7 +81,24 @@ struct ruga_wrinklemaps_map_inputs {
     RUGA_MAP_FIELD_IN(S, N, I, type) RUGA_MAP_FIELD_IN(S, N, I, scale) RUGA_MAP_FIELD_IN(S, N, I, direction) \
     RUGA_MAP_FIELD_IN(S, N, I, angle) RUGA_MAP_FIELD_IN(S, N, I, mask) RUGA_MAP_FIELD_IN(S, N, I, mask_channel) \
     RUGA_MAP_FIELD_IN(S, N, I, region) RUGA_MAP_FIELD_IN(S, N, I, onset) RUGA_MAP_FIELD_IN(S, N, I, full) \
-    RUGA_MAP_FIELD_IN(S, N, I, curve) RUGA_MAP_FIELD_IN(S, N, I, gamma) RUGA_MAP_FIELD_IN(S, N, I, external)
+    RUGA_MAP_FIELD_IN(S, N, I, curve) RUGA_MAP_FIELD_IN(S, N, I, gamma) RUGA_MAP_FIELD_IN(S, N, I, external) \
+    RUGA_MAP_HOST_IN(S, N, I)
+#ifdef RUGA_GLSL
+#define RUGA_MAP_HOST_IN(S, N, I) \
+    RUGA_MAP_FIELD_IN(S, N, I, channels) RUGA_MAP_FIELD_IN(S, N, I, angle_recorded) \
+    RUGA_MAP_FIELD_IN(S, N, I, recorded_angle) RUGA_MAP_FIELD_IN(S, N, I, mask_bound)
+// Map N's textures (GLSL samplers, the host's inputs mapN_image, mapN_image2, mapN_mask_image) as trailing
+// arguments, their declarations among a function's parameters, and one map's (RUGA_MAP_SAMPLER_PARAMS: image,
+// image2, mask_image); nothing in OSL, which looks maps up by name.
+#define RUGA_MAP_TEXTURES(N) , map##N##_image, map##N##_image2, map##N##_mask_image
+#define RUGA_MAP_TEXTURE_PARAMS(N) , sampler2D map##N##_image, sampler2D map##N##_image2, sampler2D map##N##_mask_image
+#define RUGA_MAP_SAMPLER_PARAMS , sampler2D image, sampler2D image2, sampler2D mask_image
+#else
+#define RUGA_MAP_HOST_IN(S, N, I)
+#define RUGA_MAP_TEXTURES(N)
+#define RUGA_MAP_TEXTURE_PARAMS(N)
+#define RUGA_MAP_SAMPLER_PARAMS
+#endif
 
 // Map N's weight, entry I = N - 1 of the weights, into the output weightN.
 #define RUGA_MAP_OUT(S, N, I) weight##N = S.weight[I];
@@ -95,7 +122,105 @@ struct ruga_wrinklemaps_outputs {
     ruga_binding_outputs binding;
 };
 
-void ruga_wrinklemaps_shade(ruga_wrinklemaps_inputs in, output ruga_wrinklemaps_outputs out)
+// Map i's weight before its mask: the response to the compression eps = 1/|F r| - 1 along the rest direction r
+// of `angle` (radians), gated or replaced by its external weight (weight_mode), times its region.
+float ruga_map_strain_weight(ruga_wrinklemaps_map_inputs mp, int i, int mode, ruga_deformation d, float angle)
+{
+    float lambda = ruga_directional_stretch(d, angle);
+    // a stretch within 1e-5 of 1 is the derivatives' rounding, not strain: rest gives exactly the base
+    float eps = lambda > 0.0 && abs(lambda - 1.0) > 1e-5 ? 1.0 / lambda - 1.0 : 0.0;
+    int curve = ruga_enum("ruga_wrinklemaps", "map_curve", mp.map_curve[i], "smooth", "linear", "", "", "");
+    float w_strain = ruga_map_response(eps, mp.map_onset[i], mp.map_full[i], curve, mp.map_gamma[i]);
+    float ext = clamp(mp.map_external[i], 0.0, 1.0);
+    float w = mode == RUGA_WEIGHT_STRAIN ? w_strain : (mode == RUGA_WEIGHT_MULTIPLY ? w_strain * ext : ext);
+    return w * clamp(mp.map_region[i], 0.0, 1.0);
+}
+
+// Map i at the shading point: its weight (the output weightN) and, where it is positive and a map is given, its
+// height, slope and unresolved slope covariance added to (h, hs, ht, cov), scaled by weight times Map Scale (the
+// covariance by its square). The file's facts (its tile, channels, recorded direction) come from the texture
+// system in OSL, from the host's inputs in GLSL (RUGA_MAP_SAMPLER_PARAMS: the map's textures).
+void ruga_wrinklemaps_map(ruga_wrinklemaps_map_inputs mp, int i, int mode, ruga_deformation d, point uvp,
+                          vector jr_s, vector jr_t, output float weight, output float h, output float hs,
+                          output float ht, output ruga_sym2 cov RUGA_MAP_SAMPLER_PARAMS)
+{
+    int from_map = ruga_enum("ruga_wrinklemaps", "map_direction", mp.map_direction[i], "angle", "map", "", "", "");
+#ifdef RUGA_GLSL
+    int given = int(mp.map_channels[i] > 0);
+    float angle = radians(from_map != 0 && given != 0 && mp.map_angle_recorded[i] != 0 ? mp.map_recorded_angle[i]
+                                                                                        : mp.map_angle[i]);
+#else
+    // st's tile of the map, resolved at most once: for its recorded direction, or for the lookup below
+    int given = mp.map[i] != "";
+    string f = "", wrap = "periodic";
+    float ms = 0.0, mt = 0.0;
+    int resolved = 0;
+    if (from_map && given) {
+        f = ruga_map_tile(mp.map[i], uvp, ms, mt, wrap);
+        resolved = 1;
+    }
+    float angle = ruga_map_angle(f, from_map, mp.map_angle[i]);
+#endif
+    float w = ruga_map_strain_weight(mp, i, mode, d, angle);
+    if (w > 0.0)
+#ifdef RUGA_GLSL
+        w *= ruga_mask_sample(mask_image, mp.map_mask_bound[i], mp.map_mask_channel[i], uvp);
+#else
+        w *= ruga_mask_sample(mp.map_mask[i], mp.map_mask_channel[i], uvp);
+#endif
+    w = isfinite(w) ? clamp(w, 0.0, 1.0) : 0.0;
+    weight = w;
+    if (w <= 0.0 || given == 0)
+        return;
+    int kind = ruga_enum("ruga_wrinklemaps", "map_type", mp.map_type[i], "height", "normal", "", "", "");
+    float mh = 0.0;
+    vector mslope = vector(0);
+    ruga_sym2 mcov = ruga_sym2_make(0, 0, 0);
+#ifdef RUGA_GLSL
+    int ok = ruga_map_sample(image, image2, mp.map_channels[i], kind, uvp, jr_s, jr_t, mh, mslope, mcov);
+#else
+    if (!resolved)
+        f = ruga_map_tile(mp.map[i], uvp, ms, mt, wrap);
+    int ok = ruga_map_sample(f, ms, mt, wrap, kind, uvp, jr_s, jr_t, mh, mslope, mcov);
+#endif
+    if (ok == 0) {
+        warning("ruga_wrinklemaps: map \"%s\" cannot be read as a %s map (missing, unreadable, a UDIM tile "
+                "missing, or the wrong channel count); it adds nothing", mp.map[i], mp.map_type[i]);
+        return;
+    }
+    float k = w * mp.map_scale[i];
+    if (!isfinite(k))
+        return;
+    if (kind == RUGA_MAP_HEIGHT)
+        h += k * mh;
+    hs += k * mslope[0];
+    ht += k * mslope[1];
+    cov = ruga_sym2_add(cov, ruga_sym2_scale(mcov, k * k));
+}
+
+// The four maps through ruga_wrinklemaps_map, each weight into out.weight (in ruga_wrinklemaps_shade). GLSL
+// passes each map its own textures, so it calls it once per map; OSL loops over them, as unrolled calls would let
+// its optimizer fold each map's constant angle, rounded otherwise than the loop's.
+#ifdef RUGA_GLSL
+#define RUGA_MAP_STEP(N, I) \
+    { \
+        float w = 0.0; \
+        ruga_wrinklemaps_map(mp, I, mode, d, uvp, jr_s, jr_t, w, h, hs, ht, cov RUGA_MAP_TEXTURES(N)); \
+        out.weight[I] = w; \
+    }
+#define RUGA_MAP_STEPS() RUGA_MAP_STEP(1, 0) RUGA_MAP_STEP(2, 1) RUGA_MAP_STEP(3, 2) RUGA_MAP_STEP(4, 3)
+#else
+#define RUGA_MAP_STEPS() \
+    for (int i = 0; i < RUGA_MAPS; i++) { \
+        float w = 0.0; \
+        ruga_wrinklemaps_map(mp, i, mode, d, uvp, jr_s, jr_t, w, h, hs, ht, cov); \
+        out.weight[i] = w; \
+    }
+#endif
+
+void ruga_wrinklemaps_shade(ruga_wrinklemaps_inputs in, output ruga_wrinklemaps_outputs out
+                            RUGA_MAP_TEXTURE_PARAMS(1) RUGA_MAP_TEXTURE_PARAMS(2) RUGA_MAP_TEXTURE_PARAMS(3)
+                            RUGA_MAP_TEXTURE_PARAMS(4))
 {
     ruga_wrinklemaps_map_inputs mp = in.maps;
     int mode = ruga_enum("ruga_wrinklemaps", "weight_mode", in.weight_mode, "strain", "multiply", "external", "", "");
@@ -118,50 +243,7 @@ void ruga_wrinklemaps_shade(ruga_wrinklemaps_inputs in, output ruga_wrinklemaps_
 
     float h = 0.0, hs = 0.0, ht = 0.0;
     ruga_sym2 cov = ruga_sym2_make(0, 0, 0);
-    for (int i = 0; i < RUGA_MAPS; i++) {
-        int from_map = ruga_enum("ruga_wrinklemaps", "map_direction", mp.map_direction[i], "angle", "map", "", "", "");
-        // st's tile of the map, resolved at most once: for its recorded direction, or for the lookup below
-        string f = "", wrap = "periodic";
-        float ms = 0.0, mt = 0.0;
-        int resolved = 0;
-        if (from_map && mp.map[i] != "") {
-            f = ruga_map_tile(mp.map[i], uvp, ms, mt, wrap);
-            resolved = 1;
-        }
-        float lambda = ruga_directional_stretch(d, ruga_map_angle(f, from_map, mp.map_angle[i]));
-        // a stretch within 1e-5 of 1 is the derivatives' rounding, not strain: rest gives exactly the base
-        float eps = lambda > 0.0 && abs(lambda - 1.0) > 1e-5 ? 1.0 / lambda - 1.0 : 0.0;
-        int curve = ruga_enum("ruga_wrinklemaps", "map_curve", mp.map_curve[i], "smooth", "linear", "", "", "");
-        float w_strain = ruga_map_response(eps, mp.map_onset[i], mp.map_full[i], curve, mp.map_gamma[i]);
-        float ext = clamp(mp.map_external[i], 0.0, 1.0);
-        float w = mode == RUGA_WEIGHT_STRAIN ? w_strain : (mode == RUGA_WEIGHT_MULTIPLY ? w_strain * ext : ext);
-        w *= clamp(mp.map_region[i], 0.0, 1.0);
-        if (w > 0.0)
-            w *= ruga_mask_sample(mp.map_mask[i], mp.map_mask_channel[i], uvp);
-        w = isfinite(w) ? clamp(w, 0.0, 1.0) : 0.0;
-        out.weight[i] = w;
-        if (w <= 0.0 || mp.map[i] == "")
-            continue;
-        int kind = ruga_enum("ruga_wrinklemaps", "map_type", mp.map_type[i], "height", "normal", "", "", "");
-        float mh;
-        vector mslope;
-        ruga_sym2 mcov;
-        if (!resolved)
-            f = ruga_map_tile(mp.map[i], uvp, ms, mt, wrap);
-        if (!ruga_map_sample(f, ms, mt, wrap, kind, uvp, jr_s, jr_t, mh, mslope, mcov)) {
-            warning("ruga_wrinklemaps: map \"%s\" cannot be read as a %s map (missing, unreadable, a UDIM tile "
-                    "missing, or the wrong channel count); it adds nothing", mp.map[i], mp.map_type[i]);
-            continue;
-        }
-        float k = w * mp.map_scale[i];
-        if (!isfinite(k))
-            continue;
-        if (kind == RUGA_MAP_HEIGHT)
-            h += k * mh;
-        hs += k * mslope[0];
-        ht += k * mslope[1];
-        cov = cov + mcov * (k * k);
-    }
+    RUGA_MAP_STEPS()
     out.layer.height = in.layer.base_height + h;
 
     // The deformed surface: the bump from the analytic gradient with the layer below's, the displacement along
@@ -191,7 +273,8 @@ void ruga_wrinklemaps_shade(ruga_wrinklemaps_inputs in, output ruga_wrinklemaps_
         RUGA_MAP_IN(ruga_in.maps, 4, 3) \
         RUGA_LAYER_IN(ruga_in.layer) \
         ruga_wrinklemaps_outputs ruga_out; \
-        ruga_wrinklemaps_shade(ruga_in, ruga_out); \
+        ruga_wrinklemaps_shade(ruga_in, ruga_out RUGA_MAP_TEXTURES(1) RUGA_MAP_TEXTURES(2) RUGA_MAP_TEXTURES(3) \
+                               RUGA_MAP_TEXTURES(4)); \
         RUGA_LAYER_OUT(ruga_out.layer) \
         RUGA_OUT(ruga_out, displacement) \
         RUGA_MAP_OUT(ruga_out, 1, 0) RUGA_MAP_OUT(ruga_out, 2, 1) RUGA_MAP_OUT(ruga_out, 3, 2) \

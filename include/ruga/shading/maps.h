@@ -3,18 +3,91 @@
 //
 // Authored maps at a shading point (ruga_wrinklemaps): filtered texture lookups of a height map (its height,
 // resolved slope and, from a bump-slopes texture, the unresolved slope covariance), a tangent-space normal map
-// (its slope) or a mask. UDIM: a file name holding <UDIM> is resolved here to the tile 1001 + floor(u) +
-// 10 floor(v) of st, looked up at st's fraction in that tile (clamped: no bleeding across tiles), the Mari
-// convention, so every renderer reads the same tile whatever its texture system does with the token.
+// (its slope) or a mask. OSL looks a map up by its file name: a name holding <UDIM> is resolved here to the tile
+// 1001 + floor(u) + 10 floor(v) of st, looked up at st's fraction in that tile (clamped: no bleeding across
+// tiles), the Mari convention, so every renderer reads the same tile whatever its texture system does with the
+// token. GLSL has no file names: the host binds each map's textures as samplers and passes what OSL asks the
+// texture system (the channel count, the recorded direction) as inputs, one tile wrapped periodically
+// (ruga/glsl/texture.h). The decoding of what a lookup returns (ruga_map_normal_slope, ruga_map_moments) is
+// shared.
 
 #ifndef RUGA_SHADING_MAPS_H
 #define RUGA_SHADING_MAPS_H
 
 #include "ruga/core/sym2.h"
 #include "ruga/shading/bump.h"
+#ifdef RUGA_GLSL
+#include "ruga/glsl/texture.h"
+#endif
 
 #define RUGA_MAP_HEIGHT 0
 #define RUGA_MAP_NORMAL 1
+
+// A tangent-space normal map's texel c (RGB, x along +s, y along +t, OpenGL convention) -> the slope
+// -(n_x, n_y)/n_z per unit of rest length, times the rest Jacobian's lengths per UV unit (0 where n_z <= 1e-3).
+vector ruga_map_normal_slope(color c, vector dPref_ds, vector dPref_dt)
+{
+    vector n = 2.0 * vector(c) - 1.0;
+    if (!(n[2] > 1e-3))
+        return vector(0);
+    return vector(-n[0] / n[2] * length(dPref_ds), -n[1] / n[2] * length(dPref_dt), 0);
+}
+
+// A bump-slopes map's filtered moments (tools/ruga b2r: m1 = (h, h_u, h_v), m2 = (h_u^2, h_v^2, h_u h_v), v down
+// the image) -> its height, its slope per UV unit and the unresolved slope covariance per UV unit squared.
+void ruga_map_moments(color m1, color m2, output float h, output vector slope, output ruga_sym2 cov)
+{
+    h = m1[0];
+    float hu = m1[1], hv = m1[2];
+    slope = vector(hu, -hv, 0);
+    cov = ruga_sym2_make(max(m2[0] - hu * hu, 0.0), -(m2[2] - hu * hv), max(m2[1] - hv * hv, 0.0));
+}
+
+#ifdef RUGA_GLSL
+// One map at st from its textures (the host's: `image` its first three channels, `image2` a bump-slopes map's
+// last three), of `channels` channels (0: none bound), as the OSL ruga_map_sample below: height, slope per UV
+// unit and unresolved slope covariance. Returns 0 (all outputs 0) when no map of a usable channel count is bound.
+int ruga_map_sample(sampler2D image, sampler2D image2, int channels, int kind, point st, vector dPref_ds,
+                    vector dPref_dt, output float h, output vector slope, output ruga_sym2 cov)
+{
+    h = 0.0;
+    slope = vector(0);
+    cov = ruga_sym2_make(0, 0, 0);
+    vec2 p = vec2(st[0], 1.0 - st[1]), px = vec2(Dx(st)[0], -Dx(st)[1]), py = vec2(Dy(st)[0], -Dy(st)[1]);
+    vec4 c = vec4(0.0), c_ds = vec4(0.0), c_dt = vec4(0.0);
+    if (kind == RUGA_MAP_NORMAL) {
+        if (channels < 3)
+            return 0;
+        ruga_texture(image, p, px, py, c, c_ds, c_dt);
+        slope = ruga_map_normal_slope(c.rgb, dPref_ds, dPref_dt);
+        return 1;
+    }
+    if (channels >= 6) {
+        vec4 m2 = vec4(0.0);
+        ruga_texture(image, p, px, py, c, c_ds, c_dt);
+        ruga_texture(image2, p, px, py, m2, c_ds, c_dt);
+        ruga_map_moments(c.rgb, m2.rgb, h, slope, cov);
+        return 1;
+    }
+    if (channels != 1)
+        return 0;
+    ruga_texture(image, p, px, py, c, c_ds, c_dt);
+    h = c.r;
+    slope = vector(c_ds.r, -c_dt.r, 0);  // d/dt = -d/dv: t runs down the image
+    return 1;
+}
+
+// A mask texture's channel `channel` (0-3) at st: 1 where none is bound (bound 0), as the OSL ruga_mask_sample.
+float ruga_mask_sample(sampler2D mask, int bound, int channel, point st)
+{
+    if (bound == 0)
+        return 1.0;
+    vec4 c = vec4(0.0), c_ds = vec4(0.0), c_dt = vec4(0.0);
+    vec2 px = vec2(Dx(st)[0], -Dx(st)[1]), py = vec2(Dy(st)[0], -Dy(st)[1]);
+    ruga_texture(mask, vec2(st[0], 1.0 - st[1]), px, py, c, c_ds, c_dt);
+    return clamp(c[clamp(channel, 0, 3)], 0.0, 1.0);
+}
+#else
 
 // The file of st's UDIM tile and the lookup coordinates in it (t = 1 - v: OIIO's t runs down the image);
 // a name without <UDIM> is one tile over [0, 1]^2, wrapped periodically.
@@ -35,13 +108,13 @@ string ruga_map_tile(string file, point st, output float s, output float t, outp
     return concat(parts[0], format("%d", tile), parts[1]);
 }
 
-// One map at st, in its tile f (ruga_map_tile: the file, the lookup coordinates s, t and the wrap mode): height (scene units per unit of the map), its slope per UV unit (dh/ds, dh/dt) and the
-// unresolved slope covariance per UV unit squared. Height maps: a bump-slopes texture (tools/ruga b2r: six
-// channels, the moments of the filtered footprint, docs/b2r.md) gives all three; a plain one-channel map its
-// filtered height and the slope of that (texture derivatives over st), with no covariance. Normal maps (RGB,
-// tangent space: x along +s, y along +t, OpenGL convention) give the slope -(n_x, n_y)/n_z per unit of rest
-// length, times the rest Jacobian's lengths per UV unit. Returns 0 (all outputs 0) when the file is missing,
-// unreadable or of the wrong channel count.
+// One map at st, in its tile f (ruga_map_tile: the file, the lookup coordinates s, t and the wrap mode): height
+// (scene units per unit of the map), its slope per UV unit (dh/ds, dh/dt) and the unresolved slope covariance per
+// UV unit squared. Height maps: a bump-slopes texture (tools/ruga b2r: six channels, the moments of the filtered
+// footprint, docs/b2r.md) gives all three (ruga_map_moments); a plain one-channel map its filtered height and the
+// slope of that (texture derivatives over st), with no covariance. Normal maps give their slope
+// (ruga_map_normal_slope). Returns 0 (all outputs 0) when the file is missing, unreadable or of the wrong channel
+// count.
 int ruga_map_sample(string f, float s, float t, string wrap, int kind, point st, vector dPref_ds, vector dPref_dt,
                     output float h, output vector slope, output ruga_sym2 cov)
 {
@@ -58,19 +131,13 @@ int ruga_map_sample(string f, float s, float t, string wrap, int kind, point st,
         if (nch < 3)
             return 0;
         color c = texture(f, s, t, "wrap", wrap);
-        vector n = 2.0 * vector(c) - 1.0;
-        if (!(n[2] > 1e-3))
-            return 1;
-        slope = vector(-n[0] / n[2] * length(dPref_ds), -n[1] / n[2] * length(dPref_dt), 0);
+        slope = ruga_map_normal_slope(c, dPref_ds, dPref_dt);
         return 1;
     }
-    if (nch >= 6) {  // bump slopes: (h, h_u, h_v) then (h_u^2, h_v^2, h_u h_v), v down the image
+    if (nch >= 6) {
         color m1 = texture(f, s, t, "firstchannel", 0, "wrap", wrap);
         color m2 = texture(f, s, t, "firstchannel", 3, "wrap", wrap);
-        h = m1[0];
-        float hu = m1[1], hv = m1[2];
-        slope = vector(hu, -hv, 0);
-        cov = ruga_sym2_make(max(m2[0] - hu * hu, 0.0), -(m2[2] - hu * hv), max(m2[1] - hv * hv, 0.0));
+        ruga_map_moments(m1, m2, h, slope, cov);
         return 1;
     }
     if (nch != 1)
@@ -97,5 +164,7 @@ float ruga_mask_sample(string file, int channel, point st)
     float m = texture(f, s, t, "firstchannel", clamp(channel, 0, 3), "wrap", wrap);
     return clamp(m, 0.0, 1.0);
 }
+
+#endif  // RUGA_GLSL
 
 #endif  // RUGA_SHADING_MAPS_H

@@ -38,7 +38,7 @@ import sys
 import numpy as np
 import pytest
 
-from clihelp import REPO, SCENES, painted_layer, ruga
+from clihelp import REPO, SCENES, compile_probe, painted_layer, ruga
 from rugakit.io.exr import read_exr
 from rugakit.io.usdmesh import read_stage
 from rugakit.render.glslbake import corner_arrays, library_dir
@@ -254,16 +254,20 @@ def test_glsl_microstructure_matches_osl(tmp_path, scene, res, extra):
 
 
 def test_glsl_backend_refuses_what_it_does_not_do(tmp_path):
-    proc = ruga("bake", "--backend", "glsl", "--shader", "ruga_wrinklemaps", "plane_uniaxial_compress",
-                "-o", f"height={tmp_path}/h.exr")
+    (tmp_path / "probe").mkdir()
+    probe = compile_probe(tmp_path / "probe")  # a shader of no genglsl implementation
+    out = tmp_path / "out"
+    out.mkdir()
+    proc = ruga("bake", "--backend", "glsl", "--shader", probe, "plane_uniaxial_compress", "-o", f"height={out}/h.exr")
     assert proc.returncode != 0 and "no genglsl implementation" in proc.stderr
     proc = ruga("bake", "--backend", "glsl", "--shader", "ruga_microstructure", "plane_uniaxial_compress",
-                "--no-param-check", "--param", f"height_map={tmp_path}/none.exr", "-o", f"height={tmp_path}/h.exr")
+                "--no-param-check", "--param", f"height_map={tmp_path}/none.exr", "-o", f"height={out}/h.exr")
     assert proc.returncode != 0 and "a file name is read by the OSL backend only" in proc.stderr
     proc = ruga("bake", "--backend", "glsl", "--shader", "ruga_wrinkles", "plane_uniaxial_compress",
-                "--udim", "auto", "-o", f"height={tmp_path}/h_<UDIM>.exr")
+                "--udim", "auto", "-o", f"height={out}/h_<UDIM>.exr")
     assert proc.returncode != 0 and "--udim is not supported" in proc.stderr
-    assert not list(tmp_path.iterdir()), "a refused bake left files behind"
+    assert not list(out.iterdir()) and sorted(p.name for p in tmp_path.iterdir()) == ["out", "probe"], \
+        "a refused bake left files behind"
 
 
 def test_realtime_node_through_a_camera(tmp_path):

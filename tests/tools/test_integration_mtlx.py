@@ -17,6 +17,7 @@ import pytest
 
 from clihelp import INCLUDE, REPO, ruga
 from rugakit.contract.wiring import PRIMVAR_INPUTS
+from rugakit.emit.glsl import HOST_INPUTS
 
 TOOLS = os.path.join(REPO, "tools")
 MX_TYPES = {"float": "float", "int": "integer", "string": "string", "color": "color3", "point": "vector3",
@@ -61,7 +62,7 @@ def test_validates_and_generated_osl_compiles(library):
     assert "mx_geompropvalue_vector(" in code and 'getattribute(geomprop' in code
 
 
-@pytest.mark.parametrize("name", ["ruga_wrinkles", "ruga_microstructure"])
+@pytest.mark.parametrize("name", ["ruga_wrinkles", "ruga_microstructure", "ruga_wrinklemaps"])
 def test_genglsl_validates_and_compiles(library, name):
     """Each GLSL shader's genglsl nodegraph validates, and the GLSL MaterialX generates for it compiles and links
     (Mesa's software OpenGL under Xvfb here; skipped, with the reason, where no OpenGL exists)."""
@@ -94,7 +95,7 @@ def test_genglsl_validates_and_compiles(library, name):
         {n: n for n in names}
 
 
-@pytest.mark.parametrize("name", ["ruga_wrinkles", "ruga_microstructure"])
+@pytest.mark.parametrize("name", ["ruga_wrinkles", "ruga_microstructure", "ruga_wrinklemaps"])
 def test_metal_and_vulkan_generate(library, name):
     """MaterialX's Metal generator (genmsl inherits genglsl) and its Vulkan GLSL generator take each genglsl node
     as it is; the Vulkan GLSL compiles to SPIR-V, both stages, where glslangValidator is installed."""
@@ -111,13 +112,15 @@ def test_metal_and_vulkan_generate(library, name):
 
 
 def test_genglsl_network_compiles(library):
-    """ruga_wrinkles feeding ruga_microstructure through the network's links, as GLSL: one program holds both
-    function files (their shared headers once, by their include guards), and it compiles and links."""
+    """ruga_wrinklemaps feeding ruga_wrinkles feeding ruga_microstructure through the network's links, as GLSL: one
+    program holds the three function files (their shared headers once, by their include guards), and it compiles
+    and links."""
     _, _, report = library
     skipped = [line for line in report.splitlines() if line.startswith("skipped: compiling the genglsl")]
     if skipped:
         pytest.skip(skipped[0])
-    assert "compiled: genglsl network ruga_wrinkles -> ruga_microstructure (GLSL 4.00, linked)" in report
+    assert ("compiled: genglsl network ruga_wrinklemaps -> ruga_wrinkles -> ruga_microstructure (GLSL 4.00, linked)"
+            in report)
 
 
 def test_nodedefs_follow_the_compiled_interfaces(library):
@@ -132,7 +135,11 @@ def test_nodedefs_follow_the_compiled_interfaces(library):
         iface = _info(s)
         ins = [p for p in iface if not p["output"]]
         outs = [p for p in iface if p["output"]]
-        assert [e.get("name") for e in nd.findall("input")] == [p["name"] for p in ins]
+        # the shader's inputs, then its real-time ones (textures GLSL samples and what OSL asks about the files)
+        host = HOST_INPUTS.get(s, {})
+        assert [e.get("name") for e in nd.findall("input")] == [p["name"] for p in ins] + list(host)
+        assert {e.get("name"): e.get("type") for e in nd.findall("input")[len(ins):]} == \
+            {k: kind for k, (kind, _, _) in host.items()}
         assert [e.get("name") for e in nd.findall("output")] == [p["name"] for p in outs]
         for e, p in zip(nd.findall("input"), ins):
             want = {"Pref": "vector3", "st": "vector2"}.get(p["name"], MX_TYPES[p["type"]])

@@ -63,7 +63,7 @@ from ..site.bpyenv import ensure_bpy_site
 from ..site.errors import RugaError
 from ..site.glsl import ruga_materialx_libraries
 from ..site.paths import INCLUDE_DIR, REPO_ROOT, RUGA_COMMAND, available_shaders, build_dir
-from .glsl import GLSL_SHADERS, add_implementation, build_glsl, check_glsl
+from .glsl import GLSL_SHADERS, HOST_INPUTS, add_implementation, build_glsl, check_glsl
 from .targets import check_targets
 
 LIBRARY = "ruga"
@@ -142,7 +142,9 @@ def function_source(info: dict[str, Any], glsl: bool = False) -> str:
     ``glsl``, the same wrapper for genglsl (``rugakit.emit.glsl`` preprocesses it): it also takes the shading
     point and its normal (``position_in``, ``normal_in``, object space), which it sets P and N from, and
     ``bake_footprint_in`` (non-zero: the derivatives of a Cycles bake, ruga/glsl/prelude.h), and writes the
-    connection flags as explicit ints (GLSL has no bool-to-int conversion)."""
+    connection flags as explicit ints (GLSL has no bool-to-int conversion). The shader's real-time inputs
+    (emit.glsl.HOST_INPUTS) follow its own: in GLSL the textures are samplers of their own names, which the body
+    macro passes on; OSL takes and ignores them."""
     name = info["name"]
     header = body_header(name)
     params = info["parameters"]
@@ -163,11 +165,16 @@ def function_source(info: dict[str, Any], glsl: bool = False) -> str:
                 locals_.append(f"    {t} {n} = {t}({n}_in);")
             else:
                 locals_.append(f"    {t} {n} = {n}_in;")
+    host = HOST_INPUTS.get(name, {})  # after the shader's inputs: GLSL samples the textures, OSL ignores them
+    last = max((i for i, p in enumerate(params) if not p["output"]), default=-1) + 1
+    args[last:last] = [(f"sampler2D {n}" if glsl else f"textureresource {n}_in") if kind == "filename"
+                       else f"{GENOSL_TYPES[kind]} {n}_in" for n, (kind, _, _) in host.items()]
+    locals_ += [f"    {GENOSL_TYPES[kind]} {n} = {n}_in;" for n, (kind, _, _) in host.items()
+                if glsl and kind != "filename"]
     flag = "    int {n}_connected = int({e});" if glsl else "    int {n}_connected = {e};"
     flags = [flag.format(n=n, e=CONNECTION_FLAGS[n].format(v=n)) for n in CONNECTION_FLAGS if n in names]
     if glsl:
-        outputs = [i for i, p in enumerate(params) if p["output"]]
-        at = outputs[0] if outputs else len(args)
+        at = last + len(host)  # after the inputs
         args[at:at] = ["vector position_in", "vector normal_in", "int bake_footprint_in"]
         locals_[:0] = ["    P = position_in;", "    N = normalize(normal_in);",
                        "    if (bake_footprint_in != 0)", "        ruga_bake_footprint();"]
@@ -239,6 +246,17 @@ def _set_ui(port: Any, p: dict[str, Any], mt: str) -> None:
         port.setIsUniform(True)
 
 
+def _add_host_inputs(nd: Any, name: str) -> None:
+    """The shader's real-time inputs (emit.glsl.HOST_INPUTS) on its nodedef, after its own inputs, each in the
+    page of its map ("Map N/Real time")."""
+    for host, (kind, default, doc) in HOST_INPUTS.get(name, {}).items():
+        port = nd.addInput(host, kind)
+        port.setValueString(str(default))
+        port.setIsUniform(True)
+        port.setDocString(doc)
+        port.setAttribute("uifolder", f"Map {host[3]}/Real time")
+
+
 def _escape_attributes(xml: str) -> str:
     """MaterialX's writer leaves '<' and '>' raw inside attribute values (help texts such as "(<= 0)"): not
     well-formed XML for strict parsers. Escape them; MaterialX reads the entities back as the characters."""
@@ -284,6 +302,7 @@ def build_library(data: dict[str, Any], out_dir: str) -> list[str]:
                 elif p.get("default_known", True) and _value_string(mt, p["default"]) is not None:
                     port.setValueString(_value_string(mt, p["default"]))
             _set_ui(port, p, mt)
+        _add_host_inputs(nd, name)
         add_implementation(impls, name, f"ND_{name}", "genosl", "osl")
 
     files[os.path.join(lib, "ruga_defs.mtlx")] = defs

@@ -14,8 +14,15 @@ strain, contract.wiring.PRIMVAR_INPUTS: every mesh's point attributes of those n
 triangle corner holding its vertex's value, and reach the inputs as vertex streams (glsluv), interpolated across
 each triangle as Cycles interpolates the attributes.
 
-Refused, saying so: --frames, --udim, --scheduler and --png, the coverage output and a texture by file name
-(ruga_microstructure's height_map).
+The maps and masks ruga_wrinklemaps names by file reach its GLSL node as textures (map_textures): this process
+reads each file's full-resolution level with OpenImageIO (EXR, .tx, PNG, ... as the OSL backend reads them), puts
+its channels into the node's real-time inputs (emit.glsl.HOST_INPUTS: a map's first three channels, a bump-slopes
+map's last three, the mask's channel the shader reads) and passes what OSL asks the texture system (the channel
+count, the direction the file records) as their values; the drawing process binds them as 32-bit float textures.
+
+Refused, saying so: --frames, --udim, --scheduler and --png, the coverage output, a map or mask holding <UDIM>
+(one texture per map here) and a texture by file name that has no real-time input (ruga_microstructure's
+height_map).
 """
 
 from __future__ import annotations
@@ -29,13 +36,18 @@ from typing import Any
 
 import numpy as np
 
+from ..emit.glsl import HOST_INPUTS
 from ..io.exr import write_exr
 from ..io.usdmesh import read_stage
 from ..site.errors import RugaError
-from ..site.paths import REPO_ROOT, build_dir
+from ..site.paths import REPO_ROOT, UDIM_TOKEN, build_dir
 from .blendmesh import vectors_of, verts_of
 from .glsluv import PRIMVAR_KEY
 from .harness import Session
+from .mapcheck import read_texture
+
+#: the file metadata a map's direction is recorded in (tools/ruga wrinklemap), as the shader reads it
+ANGLE_ATTRIBUTE = "ruga:compression_angle"
 
 
 def library_dir() -> str:
@@ -58,6 +70,40 @@ def check_glsl_job(shader: str, outputs: list[tuple[str, str]], options: dict[st
     for name, _ in outputs:
         if name == "coverage":
             raise RugaError("--backend glsl: the coverage output is not supported (uncovered pixels are 0)")
+
+
+def _texture_file(name: str, value: str) -> np.ndarray:
+    """The pixels of the file parameter ``name`` names, refusing a UDIM name (module doc)."""
+    if UDIM_TOKEN in value:
+        raise RugaError(f"--param {name}={value}: --backend glsl binds one texture per map, and a {UDIM_TOKEN} "
+                        "name stands for several (the OSL backend reads UDIM maps)")
+    if not os.path.isfile(value):
+        raise RugaError(f"--param {name}={value}: no such file {value}")
+    return read_texture(value, ANGLE_ATTRIBUTE)
+
+
+def map_textures(shader: str, params: dict[str, Any]) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """The shader's values with each map and mask file it names (mapN, mapN_mask) replaced by its real-time
+    inputs (module doc), and the textures to bind to them: (values, {input: (height, width, 3) float32})."""
+    host = HOST_INPUTS.get(shader, {})
+    values, textures = dict(params), {}
+    for name in (k[:-len("_image")] for k in host if k.endswith("_image") and not k.endswith("_mask_image")):
+        if params.get(name):
+            pixels, angle = _texture_file(name, str(params[name]))
+            pad = np.zeros(pixels.shape[:2] + (max(0, 6 - pixels.shape[2]),), np.float32)
+            channels = np.concatenate([pixels, pad], axis=2)
+            values.update({name: "", f"{name}_channels": pixels.shape[2],
+                           f"{name}_angle_recorded": int(angle is not None), f"{name}_recorded_angle": angle or 0.0})
+            textures[f"{name}_image"] = channels[..., :3]
+            textures[f"{name}_image2"] = channels[..., 3:6]
+        mask = f"{name}_mask"
+        if params.get(mask):
+            pixels, _ = _texture_file(mask, str(params[mask]))
+            channel = min(max(int(params.get(f"{mask}_channel", 0)), 0), 3)  # as OSL's firstchannel: 0 past the last
+            chosen = pixels[..., channel] if channel < pixels.shape[2] else np.zeros(pixels.shape[:2], np.float32)
+            values.update({mask: "", f"{mask}_channel": 0, f"{name}_mask_bound": 1})
+            textures[f"{mask}_image"] = np.repeat(chosen[..., None], 3, axis=2)
+    return values, textures
 
 
 def _point_values(me: Any, name: str) -> np.ndarray:
@@ -106,13 +152,16 @@ def corner_arrays(session: Any) -> dict[str, np.ndarray]:
 
 
 def draw(corners: dict[str, np.ndarray], shader: str, params: dict[str, Any], outputs: list[str],
-         res: tuple[int, int]) -> dict[str, np.ndarray]:
-    """Run the drawing process (rugakit.render.glsluv) on the corners; the outputs as (H, W, C) float32."""
+         res: tuple[int, int], textures: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
+    """Run the drawing process (rugakit.render.glsluv) on the corners, ``textures`` (input -> (H, W, 3) pixels)
+    bound; the outputs as (H, W, C) float32."""
     with tempfile.TemporaryDirectory(prefix="ruga-glsl-") as work:
-        mesh, result, job_path = (os.path.join(work, f) for f in ("mesh.npz", "result.npz", "job.json"))
+        mesh, result, job_path, maps = (os.path.join(work, f) for f in ("mesh.npz", "result.npz", "job.json",
+                                                                          "textures.npz"))
         np.savez(mesh, **corners)
+        np.savez(maps, **(textures or {}))
         job = {"library": library_dir(), "shader": shader, "params": params, "outputs": outputs,
-               "res": list(res), "mesh": mesh, "result": result}
+               "res": list(res), "mesh": mesh, "result": result, "textures": maps}
         with open(job_path, "w", encoding="utf-8") as fh:
             json.dump(job, fh)
         env = dict(os.environ, PYTHONPATH=os.path.join(REPO_ROOT, "tools"))
@@ -129,11 +178,12 @@ def bake_glsl(job: dict[str, Any], frame: float | None, meta: Any) -> list[str]:
     """The OSL backend's bake ``job`` (render.bake) through GLSL: the session's meshes, drawn, written as EXRs;
     ``meta(name)`` gives an output's metadata. Returns the paths written."""
     frame_, subdivision, levels, bind, rest_attribute = job["stage"]
+    params, textures = map_textures(job["iface"].name, job["params"])
     session = Session(threads=job["threads"], quiet=not job["verbose"])
     session.load_stage(read_stage(job["scene"], frame_), subdivision, levels, bind, rest_attribute)
     corners = corner_arrays(session)
-    params = {k: (list(v) if isinstance(v, tuple) else v) for k, v in job["params"].items()}
-    baked = draw(corners, job["iface"].name, params, [name for name, _ in job["outputs"]], job["res"])
+    params = {k: (list(v) if isinstance(v, tuple) else v) for k, v in params.items()}
+    baked = draw(corners, job["iface"].name, params, [name for name, _ in job["outputs"]], job["res"], textures)
     written = []
     for name, path in job["outputs"]:
         write_exr(path, baked[name], {**meta(name), "ruga:backend": "glsl"})

@@ -29,7 +29,9 @@ that index: the same values, interpolated across each triangle as a geomprop str
 The bake document instances the internal node ND_<shader>_genglsl (emit.glsl), whose ``position`` and ``normal``
 inputs take P and N from those streams, ``Pref`` reassembled from its three places and ``st`` from the texture
 coordinate; every other input is bound to its value as a uniform (MaterialX writes uniform defaults into the
-source with six decimals, so values are set exactly after linking). Framebuffer row 0 is v = 0; the arrays are
+source with six decimals, so values are set exactly after linking); the job's textures (an .npz of pixels by input
+name: ruga_wrinklemaps' maps, glslbake.map_textures) are bound to the filename inputs of their names as float
+textures (site.glsl.GlslTarget.float_texture). Framebuffer row 0 is v = 0; the arrays are
 flipped to the bake contract's row 0 at the top. Pixels no triangle covers are 0: the renderer clears to its
 screen colour (which its Python binding cannot set), so a first draw of the constant 1 marks the pixels the mesh
 covers, and the others are zeroed in every output. Blender's bake samples each
@@ -196,7 +198,8 @@ def _uniform_value(mx: Any, port: Any, value: Any) -> Any:
 class UvBaker:
     """One shader's node drawn over UV space: a GLSL target, the mesh, and the document that instances it."""
 
-    def __init__(self, job: dict[str, Any], gltf: str, primvars: list[str]) -> None:
+    def __init__(self, job: dict[str, Any], gltf: str, primvars: list[str],
+                 textures: dict[str, np.ndarray] | None = None) -> None:
         lib = job["library"]
         name = job["shader"]
         self.width, self.height = job["res"]
@@ -227,10 +230,22 @@ class UvBaker:
                 raise RugaError(f"{name} has no input '{k}' in its genglsl nodedef")
         bound = {"Pref", "st", "position", "normal"}  # from the mesh streams (_geometry, _primvars)
         bound.update(_primvars(self.doc, self.node, self.nodedef, primvars))
-        self.values = {i.getName(): job["params"].get(i.getName(), i.getValue())
-                       for i in self.nodedef.getInputs() if i.getName() not in bound}
+        self._textures(textures, os.path.dirname(gltf))
+        self.values = {i.getName(): job["params"].get(i.getName(), i.getValue()) for i in self.nodedef.getInputs()
+                       if i.getName() not in bound and i.getType() != "filename"}
         self.values["bake_footprint"] = 1  # filter to the footprint a Cycles bake gives the OSL shader
         self.name = name
+
+    def _textures(self, textures: dict[str, np.ndarray] | None, work: str) -> None:
+        """Bind each texture (input name -> (H, W, 3) pixels, row 0 the top row) to its filename input as a float
+        texture (site.glsl.GlslTarget.float_texture) written in ``work``; the others keep their empty names."""
+        for name, pixels in (textures or {}).items():
+            port = self.nodedef.getInput(name)
+            if port is None or port.getType() != "filename":
+                raise RugaError(f"{self.nodedef.getName()} has no texture input '{name}'")
+            path = os.path.join(work, f"{name}.hdr")
+            self.target.float_texture(path, pixels)
+            self.node.setInputValue(name, path, "filename")
 
     def _draw(self, element: Any, label: str, channels: int) -> np.ndarray:
         """Compile ``element`` (an output of the bake document), set the uniforms, draw and read back (H, W,
@@ -269,8 +284,10 @@ def run_job(job_path: str) -> None:
     primvars = {k[len(PRIMVAR_KEY):]: mesh[k] for k in mesh.files if k.startswith(PRIMVAR_KEY)}
     gltf = os.path.join(os.path.dirname(job_path), "mesh.gltf")
     write_gltf(gltf, bake_streams(mesh["uv"], mesh["p"], mesh["n"], mesh["rest"], tuple(job["res"]), primvars))
+    with np.load(job["textures"]) as maps:
+        textures = {k: maps[k] for k in maps.files}
     with ruga_display():
-        baker = UvBaker(job, gltf, list(primvars))
+        baker = UvBaker(job, gltf, list(primvars), textures)
         covered = baker.coverage()
         baked = {name: np.where(covered[..., None], baker.bake(name), np.float32(0)) for name in job["outputs"]}
     np.savez(job["result"], **baked)

@@ -21,18 +21,44 @@ from ..site.errors import RugaError
 from ..site.paths import UDIM_TOKEN
 
 
-def image_channels(path: str) -> int | None:
-    """Channel count of an image file, None when it cannot be read as one."""
+def _open_image(path: str) -> Any:
+    """An OpenImageIO ImageInput of the file, None when it cannot be read as an image."""
     ensure_bpy_site()
     import OpenImageIO as oiio  # bpy's own library: on the path once site.bpyenv puts bpy's site first
 
     inp = oiio.ImageInput.open(path)
     if inp is None:
         oiio.geterror()
+    return inp
+
+
+def image_channels(path: str) -> int | None:
+    """Channel count of an image file, None when it cannot be read as one."""
+    inp = _open_image(path)
+    if inp is None:
         return None
     n = inp.spec().nchannels
     inp.close()
     return n
+
+
+def read_texture(path: str, attribute: str) -> tuple[np.ndarray, float | None]:
+    """A texture file's full-resolution level as float32 (height, width, channels), row 0 the top row, and its
+    float metadata ``attribute`` (None where it has none or it is not finite)."""
+    inp = _open_image(path)
+    if inp is None:
+        raise RugaError(f"{path} is not a readable image")
+    try:
+        spec = inp.spec()
+        pixels = inp.read_image(0, 0, 0, spec.nchannels, "float")
+        value = spec.getattribute(attribute)
+    finally:
+        inp.close()
+    if pixels is None:
+        raise RugaError(f"{path}: its pixels cannot be read")
+    pixels = np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
+    recorded = float(value) if isinstance(value, (int, float)) and np.isfinite(value) else None
+    return pixels, recorded
 
 
 def files_of(path: str, st: np.ndarray) -> list[str]:

@@ -57,16 +57,21 @@ def ruga_materialx_libraries(mx: Any, libraries: list[str] | None = None) -> tup
     return libs, search
 
 
-def image_array(image: Any) -> np.ndarray:
-    """A float MaterialX Image as a (height, width, channels) array, row 0 first as the Image stores it (the
-    framebuffer's bottom row: v = 0 in texture space)."""
+def _image_buffer(image: Any) -> np.ndarray:
+    """A float MaterialX Image's pixels as a writable (height, width, channels) view of its buffer, row 0 first."""
     get_pointer = ctypes.pythonapi.PyCapsule_GetPointer
     get_pointer.restype = ctypes.c_void_p
     get_pointer.argtypes = [ctypes.py_object, ctypes.c_char_p]
     address = get_pointer(image.getResourceBuffer(), None)
     h, w, c = image.getHeight(), image.getWidth(), image.getChannelCount()
     buf = (ctypes.c_float * (h * w * c)).from_address(address)
-    return np.ctypeslib.as_array(buf).reshape(h, w, c).copy()
+    return np.ctypeslib.as_array(buf).reshape(h, w, c)
+
+
+def image_array(image: Any) -> np.ndarray:
+    """A float MaterialX Image as a (height, width, channels) array, row 0 first as the Image stores it (the
+    framebuffer's bottom row: v = 0 in texture space)."""
+    return _image_buffer(image).copy()
 
 
 class GlslTarget:
@@ -104,6 +109,27 @@ class GlslTarget:
         except Exception as exc:  # ExceptionRenderError carries the GL compile/link log
             raise RugaError(f"the GLSL MaterialX generates for {name} does not compile: {exc}") from None
         return shader
+
+    def float_texture(self, path: str, pixels: np.ndarray) -> None:
+        """Make ``path`` (a .hdr file name, which it writes) the float texture ``pixels`` ((height, width, 3),
+        row 0 the top row, as MaterialX uploads an image) for every sampler bound to that name. MaterialX's
+        image loader reads no EXR, and its .hdr (RGBE) keeps 8 bits per channel: so a placeholder of that size is
+        written and loaded into the renderer's image cache, as a 32-bit float image, and its pixels are then
+        replaced by ``pixels`` in the cache, before any program uploads it."""
+        mx, render = self.m["mx"], self.m["render"]
+        h, w, c = pixels.shape
+        if c != 3:
+            raise RugaError(f"{path}: a float texture here has 3 channels, not {c}")
+        blank = render.Image.create(w, h, 3, render.BaseType.FLOAT)
+        blank.createResourceBuffer()
+        _image_buffer(blank)[:] = 0.0
+        handler = self.renderer.getImageHandler()
+        if not handler.saveImage(mx.FilePath(path), blank, False):
+            raise RugaError(f"cannot write the texture placeholder {path}")
+        image = handler.acquireImage(mx.FilePath(path))
+        if image.getBaseType() != render.BaseType.FLOAT or (image.getWidth(), image.getHeight()) != (w, h):
+            raise RugaError(f"MaterialX did not load {path} as a {w}x{h} float image")
+        _image_buffer(image)[:] = pixels.astype(np.float32)
 
     def render_texture_space(self) -> np.ndarray:
         """Draw the compiled program over texture space [0, 1]^2 (one quad) and read the framebuffer back."""

@@ -1,0 +1,146 @@
+# SPDX-License-Identifier: BSD-3-Clause
+# Copyright Contributors to the Ruga Project.
+"""ruga_wrinklemaps through ``ruga bake --backend glsl`` against the OSL bake of the same command: authored maps of
+every kind on the shipped planes, where each pixel's footprint is within a map texel (the regime in which the GLSL
+lookup is OpenImageIO's, ruga/glsl/texture.h). Over the pixels both backends cover:
+
+- height: rms difference within 1 % of the OSL height's standard deviation;
+- each weight (dimensionless): rms difference within 1 % of the OSL weight's rms, and of its standard deviation
+  where it varies (a mask, a partial response);
+- roughness and slope_covariance: within 1 % of the OSL output's standard deviation (of its rms where uniform);
+- bump_normal: within 0.5 degree, off the charts' edge pixels.
+
+The maps: a plain one-channel height map, a bump-slopes map made by ``ruga b2r`` (its six channels: two textures
+in GLSL, and the covariance they give), a tangent-space normal map, a mask read from one channel of a four-channel
+file, and a map made by ``ruga wrinklemap`` whose recorded direction the shader follows (map_direction = map), at
+four angles and under the three weight modes' arithmetic. And what the GLSL path refuses: a UDIM map, a missing
+file; one line, a non-zero exit, nothing written. Skipped, saying why, where no OpenGL can be had.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from clihelp import ruga
+from rugakit.io.exr import write_exr
+from test_glsl_bake import GL_MISSING, _angle, _bake, _check_spread, _covered, _interior
+
+pytestmark = pytest.mark.skipif(GL_MISSING is not None, reason=f"no GLSL path here: {GL_MISSING}")
+OUTPUTS = ("height", "bump_normal", "weight1", "weight2", "weight3", "weight4", "roughness", "slope_covariance")
+#: texels per side of the test maps: the bakes below (64 and 96 px) put half a pixel's step within a texel
+TEXELS = 64
+
+
+def _grid() -> tuple[np.ndarray, np.ndarray]:
+    """The texel centres (s, t) of a map, t running down the image as the lookups' t does."""
+    c = (np.arange(TEXELS) + 0.5) / TEXELS
+    return np.meshgrid(c, c)
+
+
+@pytest.fixture(scope="module")
+def maps(tmp_path_factory) -> dict[str, str]:
+    """The authored maps (smooth, periodic over the tile, scene units): paths by kind."""
+    d = tmp_path_factory.mktemp("maps")
+    s, t = _grid()
+    paths = {k: str(d / f"{k}.exr") for k in ("height", "folds", "normal", "mask")}
+    height = 0.002 * (np.sin(2 * np.pi * 2 * s + 0.3) * np.cos(2 * np.pi * t) + 0.5 * np.sin(2 * np.pi * (s + 2 * t)))
+    write_exr(paths["height"], height[..., None].astype(np.float32))
+    folds = 0.003 * np.sin(2 * np.pi * 3 * t + 1.0) * (1 + 0.3 * np.cos(2 * np.pi * s))
+    write_exr(paths["folds"], folds[..., None].astype(np.float32))
+    phase = 2 * np.pi * (2 * s - t)  # a normal map of the height 0.4 sin(phase), in its texture's units
+    n = np.stack([-0.8 * np.pi * 2 * np.cos(phase), -0.8 * np.pi * np.cos(phase), np.ones_like(s)], -1)
+    write_exr(paths["normal"], (0.5 + 0.5 * n / np.linalg.norm(n, axis=-1, keepdims=True)).astype(np.float32))
+    ramp = 0.2 + 0.8 * (0.5 + 0.5 * np.sin(2 * np.pi * s) * np.cos(2 * np.pi * t))
+    mask = np.stack([np.zeros_like(s), np.ones_like(s), ramp, np.ones_like(s)], -1)  # the ramp in channel 2 of 4
+    write_exr(paths["mask"], mask.astype(np.float32))
+    paths["slopes"] = str(d / "slopes.tx")
+    proc = ruga("b2r", paths["folds"], "-o", paths["slopes"])
+    assert proc.returncode == 0, proc.stderr
+    paths["recorded"] = str(d / "recorded.tx")  # ruga wrinklemap records the direction it finds (about 0 here)
+    proc = ruga("wrinklemap", "plane_uniaxial_compress", "--frame", "1", "--res", str(TEXELS), "-o", paths["recorded"])
+    assert proc.returncode == 0, proc.stderr
+    return paths
+
+
+def _params(**values: str) -> tuple[str, ...]:
+    """--param arguments."""
+    return tuple(a for k, v in values.items() for a in ("--param", f"{k}={v}"))
+
+
+#: (scene, resolution, parameters from the maps' paths): four maps at four angles, the weights from the strain,
+#: a mask on map 4; then a map following its recorded direction, and a masked one under multiply
+CASES = [
+    ("plane_uniaxial_compress", 96, lambda m: _params(
+        map1=m["height"], map1_angle="70", map2=m["slopes"], map2_angle="0", map2_onset="0.01", map2_full="0.3",
+        map3=m["normal"], map3_type="normal", map3_angle="45", map3_scale="0.8", map4=m["folds"], map4_angle="30",
+        map4_mask=m["mask"], map4_mask_channel="2", map4_curve="linear")),
+    ("plane_nonconformal", 64, lambda m: _params(
+        map1=m["recorded"], map1_direction="map", map1_angle="90", map2=m["height"], map2_angle="135",
+        map2_mask=m["mask"], map2_mask_channel="2", weight_mode="multiply", map2_external="0.6", map2_scale="2",
+        map2_gamma="2")),
+]
+
+
+def _check_weight(name: str, osl: np.ndarray, glsl: np.ndarray, both: np.ndarray) -> None:
+    """A weight's rms difference within 1 % of the OSL weight's rms, and of its sd where it varies."""
+    ref, got = osl[..., 0][both], glsl[..., 0][both]
+    rms = np.sqrt(np.mean((got - ref) ** 2))
+    scale = np.sqrt(np.mean(ref ** 2))
+    if ref.std() > 1e-3:
+        scale = min(scale, ref.std())
+    assert rms <= 0.01 * scale or rms == 0, f"{name}: rms {rms:.3g}, {100 * rms / scale:.3f} % of {scale:.3g}"
+
+
+@pytest.mark.parametrize("scene, res, params", CASES, ids=[c[0] for c in CASES])
+def test_glsl_maps_match_osl(tmp_path, maps, scene, res, params):
+    extra = params(maps)
+    osl = _bake(tmp_path, "osl", scene, res, extra, "ruga_wrinklemaps", OUTPUTS)
+    glsl = _bake(tmp_path, "glsl", scene, res, extra, "ruga_wrinklemaps", OUTPUTS)
+    both = _covered(osl, glsl, res)
+    assert osl["height"][..., 0][both].std() > 0, "the maps add no height: nothing is compared"
+    weights = [osl[f"weight{n}"][..., 0][both] for n in range(1, 5)]
+    assert sum(w.mean() > 0.01 for w in weights) >= 2, "fewer than two maps answer"
+    _check_spread("height", osl["height"], glsl["height"], both)
+    for n in range(1, 5):
+        _check_weight(f"weight{n}", osl[f"weight{n}"], glsl[f"weight{n}"], both)
+    for o in ("roughness", "slope_covariance"):
+        _check_spread(o, osl[o], glsl[o], both, uniform_ok=True)
+    ang = _angle(osl["bump_normal"], glsl["bump_normal"])[_interior(both)]
+    assert ang.max() <= 0.5, f"bump_normal: {ang.max():.3f} degrees apart"
+
+
+def test_the_bump_slopes_covariance_is_compared(tmp_path, maps):
+    """The bump-slopes map's second texture reaches the GLSL node: its covariance (from the channels h_u^2,
+    h_v^2, h_u h_v) is what roughness and slope_covariance carry; without it they would be the base's."""
+    extra = _params(map2=maps["slopes"], map2_angle="0")
+    outputs = ("height", "bump_normal", "slope_covariance", "roughness")
+    osl = _bake(tmp_path, "osl", "plane_uniaxial_compress", 64, extra, "ruga_wrinklemaps", outputs)
+    glsl = _bake(tmp_path, "glsl", "plane_uniaxial_compress", 64, extra, "ruga_wrinklemaps", outputs)
+    both = _covered(osl, glsl, 64)
+    assert np.abs(osl["slope_covariance"][both]).max() > 1e-3 and osl["roughness"][..., 0][both].std() > 1e-3
+    for o in outputs[2:]:
+        _check_spread(o, osl[o], glsl[o], both, uniform_ok=True)
+
+
+@pytest.mark.parametrize("what", ["udim", "missing", "missing-unchecked"])
+def test_glsl_refuses_maps_it_cannot_bind(tmp_path, maps, what):
+    """A UDIM map (its tile there: the OSL backend would read it), a missing map file (refused before anything
+    loads) and the same with --no-param-check (refused by the GLSL bake itself): one line, exit 1, nothing
+    written."""
+    tiles = tmp_path / "tiles"
+    tiles.mkdir()
+    write_exr(str(tiles / "m.1001.exr"), np.zeros((8, 8, 1), np.float32))
+    value = str(tiles / "m.<UDIM>.exr") if what == "udim" else str(tmp_path / "none.exr")
+    out = tmp_path / "out"
+    out.mkdir()
+    extra = ("--no-param-check",) if what == "missing-unchecked" else ()
+    proc = ruga("bake", "--backend", "glsl", "--shader", "ruga_wrinklemaps", "plane_uniaxial_compress", "--res", "16",
+                *extra, "--param", f"map2_mask={value}" if what == "missing" else f"map2={value}",
+                "-o", f"height={out}/h.exr", "-o", f"weight2={out}/w.exr")
+    err = proc.stderr.strip().splitlines()
+    needle = "binds one texture per map" if what == "udim" else "no such file"
+    assert proc.returncode == 1 and len(err) == 1 and needle in err[0], proc.stderr
+    assert os.listdir(out) == [], "a refused bake left files behind"

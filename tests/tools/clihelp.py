@@ -35,7 +35,8 @@ def compile_probe(tmp_path, name: str = "probe") -> str:
 
 def painted_layer(scene: str, masks, path) -> str:
     """A layer over ``scene`` (its first mesh) at ``path`` holding vertex float primvars: ``masks(unit)`` gives
-    {name: values per point} from the rest points in the unit square of their bounding box, (N, 3) in [0, 1]."""
+    {name: values per point} from the rest points in the unit square of their bounding box, (N, 3) in [0, 1]; values
+    of shape (N, 2) are texture coordinates (``st`` overrides the UV map)."""
     md = read_stage(scene).meshes[0]
     lo, hi = md.rest.min(axis=0), md.rest.max(axis=0)
     values = masks((md.rest - lo) / np.maximum(hi - lo, 1e-30))
@@ -44,8 +45,11 @@ def painted_layer(scene: str, masks, path) -> str:
     for depth, prim in enumerate(parts):
         text += "    " * depth + f'over "{prim}"\n' + "    " * depth + "{\n"
     for name, v in values.items():
-        text += "    " * len(parts) + (f"float[] primvars:{name} = [{', '.join(f'{x:.6g}' for x in v)}] "
-                                      '(interpolation = "vertex")\n')
+        if np.ndim(v) == 2:  # texture coordinates
+            kind, items = "texCoord2f", ", ".join(f"({a:.6g}, {b:.6g})" for a, b in v)
+        else:
+            kind, items = "float", ", ".join(f"{x:.6g}" for x in v)
+        text += "    " * len(parts) + f'{kind}[] primvars:{name} = [{items}] (interpolation = "vertex")\n'
     for depth in reversed(range(len(parts))):
         text += "    " * depth + "}\n"
     with open(path, "w", encoding="utf-8") as fh:

@@ -1,8 +1,10 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Copyright Contributors to the Ruga Project.
 """ruga_wrinklemaps through ``ruga bake --backend glsl`` against the OSL bake of the same command: authored maps of
-every kind on the shipped planes, where each pixel's footprint is within a map texel (the regime in which the GLSL
-lookup is OpenImageIO's, ruga/glsl/texture.h). Over the pixels both backends cover:
+every kind on the shipped planes and the bent elbow, magnified (a pixel's footprint within a map texel), minified
+(spanning several: the MIP levels and their blend) and anisotropic (the probes along the footprint's major axis),
+OpenImageIO's lookups as ruga/glsl/texture.h reproduces them.
+Over the pixels both backends cover:
 
 - height: rms difference within 1 % of the OSL height's standard deviation;
 - each weight (dimensionless): rms difference within 1 % of the OSL weight's rms, and of its standard deviation
@@ -24,13 +26,13 @@ import os
 import numpy as np
 import pytest
 
-from clihelp import ruga
+from clihelp import SCENES, painted_layer, ruga
 from rugakit.io.exr import write_exr
 from test_glsl_bake import GL_MISSING, _angle, _bake, _check_spread, _covered, _interior
 
 pytestmark = pytest.mark.skipif(GL_MISSING is not None, reason=f"no GLSL path here: {GL_MISSING}")
 OUTPUTS = ("height", "bump_normal", "weight1", "weight2", "weight3", "weight4", "roughness", "slope_covariance")
-#: texels per side of the test maps: the bakes below (64 and 96 px) put half a pixel's step within a texel
+#: texels per side of the test maps: at 64 and 96 px half a pixel's step is within a texel, at 12 px it spans 2.7
 TEXELS = 64
 
 
@@ -70,18 +72,40 @@ def _params(**values: str) -> tuple[str, ...]:
     return tuple(a for k, v in values.items() for a in ("--param", f"{k}={v}"))
 
 
-#: (scene, resolution, parameters from the maps' paths): four maps at four angles, the weights from the strain,
-#: a mask on map 4; then a map following its recorded direction, and a masked one under multiply
+def _four_maps(m: dict[str, str]) -> tuple[str, ...]:
+    """Four maps at four angles, the weights from the strain, a mask on map 4."""
+    return _params(map1=m["height"], map1_angle="70", map2=m["slopes"], map2_angle="0", map2_onset="0.01",
+                   map2_full="0.3", map3=m["normal"], map3_type="normal", map3_angle="45", map3_scale="0.8",
+                   map4=m["folds"], map4_angle="30", map4_mask=m["mask"], map4_mask_channel="2", map4_curve="linear")
+
+
+def _recorded_and_masked(m: dict[str, str]) -> tuple[str, ...]:
+    """A map following its recorded direction, and a masked one under weight_mode multiply."""
+    return _params(map1=m["recorded"], map1_direction="map", map1_angle="90", map2=m["height"], map2_angle="135",
+                   map2_mask=m["mask"], map2_mask_channel="2", weight_mode="multiply", map2_external="0.6",
+                   map2_scale="2", map2_gamma="2")
+
+
+#: (scene, resolution, parameters from the maps' paths, arguments after them): magnified, then minified, then the
+#: elbow bent 120 degrees (Catmull-Clark: footprints of every shape), its bump-slopes map turned to its compression,
+#: and the compressed plane with its UV map stretched (_scene)
 CASES = [
-    ("plane_uniaxial_compress", 96, lambda m: _params(
-        map1=m["height"], map1_angle="70", map2=m["slopes"], map2_angle="0", map2_onset="0.01", map2_full="0.3",
-        map3=m["normal"], map3_type="normal", map3_angle="45", map3_scale="0.8", map4=m["folds"], map4_angle="30",
-        map4_mask=m["mask"], map4_mask_channel="2", map4_curve="linear")),
-    ("plane_nonconformal", 64, lambda m: _params(
-        map1=m["recorded"], map1_direction="map", map1_angle="90", map2=m["height"], map2_angle="135",
-        map2_mask=m["mask"], map2_mask_channel="2", weight_mode="multiply", map2_external="0.6", map2_scale="2",
-        map2_gamma="2")),
+    ("plane_uniaxial_compress", 96, _four_maps, ()),
+    ("plane_nonconformal", 64, _recorded_and_masked, ()),
+    ("plane_uniaxial_compress", 12, _four_maps, ()),
+    ("plane_nonconformal", 16, _recorded_and_masked, ()),
+    ("elbow", 64, _four_maps, ("--frame", "24", "--param", "map2_angle=90")),
+    ("stretched_uv", 48, _four_maps, ()),
 ]
+
+
+def _scene(tmp_path, scene: str) -> str:
+    """A shipped scene by name, or ``stretched_uv``: the compressed plane with its UV map stretched 4 times along s,
+    so that the footprints' aspect reaches 5.7 (up to 10 probes along the major axis, their Gaussian weights)."""
+    if scene != "stretched_uv":
+        return scene
+    return painted_layer(os.path.join(SCENES, "plane_uniaxial_compress.usda"),
+                         lambda unit: {"st": unit[:, :2] * (4.0, 1.0)}, tmp_path / "stretched_uv.usda")
 
 
 def _check_weight(name: str, osl: np.ndarray, glsl: np.ndarray, both: np.ndarray) -> None:
@@ -94,9 +118,10 @@ def _check_weight(name: str, osl: np.ndarray, glsl: np.ndarray, both: np.ndarray
     assert rms <= 0.01 * scale or rms == 0, f"{name}: rms {rms:.3g}, {100 * rms / scale:.3f} % of {scale:.3g}"
 
 
-@pytest.mark.parametrize("scene, res, params", CASES, ids=[c[0] for c in CASES])
-def test_glsl_maps_match_osl(tmp_path, maps, scene, res, params):
-    extra = params(maps)
+@pytest.mark.parametrize("scene, res, params, more", CASES, ids=[f"{c[0]}-{c[1]}" for c in CASES])
+def test_glsl_maps_match_osl(tmp_path, maps, scene, res, params, more):
+    extra = params(maps) + more
+    scene = _scene(tmp_path, scene)
     osl = _bake(tmp_path, "osl", scene, res, extra, "ruga_wrinklemaps", OUTPUTS)
     glsl = _bake(tmp_path, "glsl", scene, res, extra, "ruga_wrinklemaps", OUTPUTS)
     both = _covered(osl, glsl, res)
@@ -110,19 +135,6 @@ def test_glsl_maps_match_osl(tmp_path, maps, scene, res, params):
         _check_spread(o, osl[o], glsl[o], both, uniform_ok=True)
     ang = _angle(osl["bump_normal"], glsl["bump_normal"])[_interior(both)]
     assert ang.max() <= 0.5, f"bump_normal: {ang.max():.3f} degrees apart"
-
-
-def test_the_bump_slopes_covariance_is_compared(tmp_path, maps):
-    """The bump-slopes map's second texture reaches the GLSL node: its covariance (from the channels h_u^2,
-    h_v^2, h_u h_v) is what roughness and slope_covariance carry; without it they would be the base's."""
-    extra = _params(map2=maps["slopes"], map2_angle="0")
-    outputs = ("height", "bump_normal", "slope_covariance", "roughness")
-    osl = _bake(tmp_path, "osl", "plane_uniaxial_compress", 64, extra, "ruga_wrinklemaps", outputs)
-    glsl = _bake(tmp_path, "glsl", "plane_uniaxial_compress", 64, extra, "ruga_wrinklemaps", outputs)
-    both = _covered(osl, glsl, 64)
-    assert np.abs(osl["slope_covariance"][both]).max() > 1e-3 and osl["roughness"][..., 0][both].std() > 1e-3
-    for o in outputs[2:]:
-        _check_spread(o, osl[o], glsl[o], both, uniform_ok=True)
 
 
 @pytest.mark.parametrize("what", ["udim", "missing", "missing-unchecked"])

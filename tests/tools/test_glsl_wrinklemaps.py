@@ -15,19 +15,26 @@ Over the pixels both backends cover:
 The maps: a plain one-channel height map, a bump-slopes map made by ``ruga b2r`` (its six channels: two textures
 in GLSL, and the covariance they give), a tangent-space normal map, a mask read from one channel of a four-channel
 file, and a map made by ``ruga wrinklemap`` whose recorded direction the shader follows (map_direction = map), at
-four angles and under the three weight modes' arithmetic. And what the GLSL path refuses: a UDIM map, a missing
-file; one line, a non-zero exit, nothing written. Skipped, saying why, where no OpenGL can be had.
+four angles, under weight_mode strain and multiply. And what the GLSL path refuses: a UDIM map, a missing
+file; one line, a non-zero exit, nothing written. And the public node as a real-time viewer binds it (a camera, its
+real-time inputs set). Skipped, saying why, where no OpenGL can be had.
 """
 
 from __future__ import annotations
 
+import json
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
-from clihelp import SCENES, painted_layer, ruga
+from clihelp import DATA, REPO, SCENES, painted_layer, ruga
 from rugakit.io.exr import write_exr
+from rugakit.io.usdmesh import read_stage
+from rugakit.render.glslbake import corner_arrays, library_dir
+from rugakit.render.harness import Session
 from test_glsl_bake import GL_MISSING, _angle, _bake, _check_spread, _covered, _interior
 
 pytestmark = pytest.mark.skipif(GL_MISSING is not None, reason=f"no GLSL path here: {GL_MISSING}")
@@ -156,3 +163,45 @@ def test_glsl_refuses_maps_it_cannot_bind(tmp_path, maps, what):
     needle = "binds one texture per map" if what == "udim" else "no such file"
     assert proc.returncode == 1 and len(err) == 1 and needle in err[0], proc.stderr
     assert os.listdir(out) == [], "a refused bake left files behind"
+
+
+def _bspline(texels: np.ndarray, s: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The uniform cubic B-spline of a periodic (H, W) map at (s, t), t down the image: OpenImageIO's lookup on the
+    full-resolution level."""
+    h, w = texels.shape
+    x, y = s * w - 0.5, t * h - 0.5
+    i, j = np.floor(x).astype(int), np.floor(y).astype(int)
+
+    def weights(f: np.ndarray) -> list[np.ndarray]:
+        g = 1 - f
+        return [g ** 3 / 6, 2 / 3 - 0.5 * f * f * (2 - f), 2 / 3 - 0.5 * g * g * (2 - g), f ** 3 / 6]
+
+    wx, wy = weights(x - i), weights(y - j)
+    return sum(wy[b] * wx[a] * texels[(j + b - 1) % h, (i + a - 1) % w] for a in range(4) for b in range(4))
+
+
+def test_public_node_through_a_camera(tmp_path):
+    """ND_ruga_wrinklemaps as a real-time viewer binds it, in a camera render (screen derivatives): map 2's texture
+    on its real-time input (map2_image, map2_channels = 1) and nothing on map2 itself, the compressed plane's full
+    compression along x giving it weight 1; each pixel's height is the map's B-spline at its st (t = 1 - v, wrapped
+    periodically), so the texture's rows, orientation and filter are what OSL reads."""
+    n = 16
+    c = (np.arange(n) + 0.5) / n
+    s, t = np.meshgrid(c, c)
+    texels = 0.002 * np.sin(2 * np.pi * s + 0.3) * np.cos(2 * np.pi * t) + 0.001 * np.sin(2 * np.pi * 2 * t)
+    np.save(tmp_path / "map.npy", np.repeat(texels[..., None], 3, axis=2).astype(np.float32))
+    session = Session(threads=1)
+    session.load_stage(read_stage(os.path.join(SCENES, "plane_uniaxial_compress.usda")))
+    np.savez(tmp_path / "mesh.npz", **corner_arrays(session))
+    setup = {"shader": "ruga_wrinklemaps", "outputs": ["height", "weight2", "st.0", "st.1"],
+             "inputs": {"map2_channels": 1}, "textures": {"map2_image": str(tmp_path / "map.npy")}}
+    (tmp_path / "setup.json").write_text(json.dumps(setup))
+    env = dict(os.environ, PYTHONPATH=os.path.join(REPO, "tools"))
+    proc = subprocess.run([sys.executable, os.path.join(DATA, "glsl_camera_probe.py"), library_dir(),
+                           str(tmp_path / "mesh.npz"), str(tmp_path / "out.json"), str(tmp_path / "setup.json")],
+                          capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    got = {k: np.asarray(v) for k, v in json.loads((tmp_path / "out.json").read_text()).items()}
+    assert len(got["height"]) > 1000 and np.abs(got["weight2"] - 1).max() < 1e-5
+    want = _bspline(texels, got["st.0"], 1 - got["st.1"])
+    assert np.abs(got["height"] - want).max() <= 1e-3 * np.ptp(texels), np.abs(got["height"] - want).max()

@@ -18,7 +18,7 @@ set(RUGA_TEST_COSTS "tools/fuzz=430" "tools/fitted_presets=220" "tools/fit=160" 
                     "shaders/wrinklemaps_face=90" "shaders/binding=70" "shaders/wrinkles=60"
                     "tools/integration_blender=60" "tools/robustness=55" "tools/quickstart=55" "shaders/face=50"
                     "shaders/deform_planes=45" "tools/integration_mtlx=40" "tools/regress=40" "shaders/folds=40"
-                    "tools/glsl_bake=125")
+                    "tools/glsl_bake=125" "tools/glsl_wrinklemaps=40")
 
 # The tools tests prove the front ends over the OSL embedded in bpy, so empty RUGA_OSLC/RUGA_OSLINFO keep
 # `ruga oslc`/`ruga info` on it even where upstream OSL is built; tools/upstream_osl tests the upstream paths.

@@ -17,7 +17,7 @@ import pytest
 
 from clihelp import INCLUDE, REPO, ruga
 from rugakit.contract.wiring import PRIMVAR_INPUTS
-from rugakit.emit.glsl import HOST_INPUTS
+from rugakit.contract.realtime import HOST_INPUTS
 
 TOOLS = os.path.join(REPO, "tools")
 MX_TYPES = {"float": "float", "int": "integer", "string": "string", "color": "color3", "point": "vector3",

@@ -29,7 +29,7 @@ pose in). The internal node's inputs all pass through from the graph's interface
 
 GLSL has no texture lookup by file name either: a shader that reads files by name (ruga_wrinklemaps' maps and
 masks) takes its textures as ``filename`` inputs of their own, which GLSL samples, with what OSL asks its texture
-system about each file as plain inputs beside them (HOST_INPUTS: the channel count, the direction the file
+system about each file as plain inputs beside them (contract.realtime.HOST_INPUTS: the channel count, the direction the file
 records, whether a mask is bound). They are inputs of ND_<name> (after the shader's, so a real-time host binds them
 on the public node; OSL reads the files by name and ignores them) and pass through the nodegraph like the others.
 """
@@ -54,22 +54,6 @@ GLSL_SHADERS = ("ruga_wrinkles", "ruga_microstructure", "ruga_wrinklemaps")
 PRELUDE = "ruga/glsl/prelude.h"
 #: the internal node's inputs the nodegraph adds: name -> (MaterialX node, the space it is read in)
 GEOMETRY_INPUTS = {"position": ("position", "object"), "normal": ("normal", "object")}
-#: one map's real-time inputs (see the module doc), {n} its number: (name, MaterialX type, default, doc)
-_MAP_HOST_INPUTS = (
-    ("map{n}_image", "filename", "", "Map {n}'s texture: a height map's one channel, a normal map's RGB, or a "
-     "bump-slopes map's first three channels (h, h_u, h_v)."),
-    ("map{n}_image2", "filename", "", "A bump-slopes map's last three channels (h_u^2, h_v^2, h_u h_v)."),
-    ("map{n}_mask_image", "filename", "", "Map {n}'s mask texture (its channel map{n}_mask_channel is read)."),
-    ("map{n}_channels", "integer", 0, "Map {n}'s channel count: 1 (height), 3 (normal), 6 (bump slopes, across "
-     "map{n}_image and map{n}_image2); 0: no texture bound."),
-    ("map{n}_angle_recorded", "integer", 0, "1 where map {n}'s file records its direction (ruga:compression_angle)."),
-    ("map{n}_recorded_angle", "float", 0.0, "The direction map {n}'s file records, in degrees (read with "
-     "map{n}_direction = map)."),
-    ("map{n}_mask_bound", "integer", 0, "1 where a mask texture is bound to map{n}_mask_image."),
-)
-#: the real-time inputs of a shader's nodedef (module doc): name -> (MaterialX type, default, doc)
-HOST_INPUTS = {"ruga_wrinklemaps": {name.format(n=n): (kind, default, doc.format(n=n))
-                                    for n in range(1, 5) for name, kind, default, doc in _MAP_HOST_INPUTS}}
 #: a string literal beside a comparison operator (refused: see the module doc)
 _COMPARED_STRING = re.compile(r'(==|!=)\s*"|"\s*(==|!=)')
 _STRING = re.compile(r'"(?:[^"\\\n]|\\.)*"')

@@ -58,12 +58,13 @@ from typing import Any
 
 from ..contract.command import module_main
 from ..contract.network import layer_connections, network_order
+from ..contract.realtime import HOST_INPUTS
 from ..io.atomic import atomic_output
 from ..site.bpyenv import ensure_bpy_site
 from ..site.errors import RugaError
 from ..site.glsl import ruga_materialx_libraries
 from ..site.paths import INCLUDE_DIR, REPO_ROOT, RUGA_COMMAND, available_shaders, build_dir
-from .glsl import GLSL_SHADERS, HOST_INPUTS, add_implementation, build_glsl, check_glsl
+from .glsl import GLSL_SHADERS, add_implementation, build_glsl, check_glsl
 from .targets import check_targets
 
 LIBRARY = "ruga"
@@ -143,7 +144,7 @@ def function_source(info: dict[str, Any], glsl: bool = False) -> str:
     point and its normal (``position_in``, ``normal_in``, object space), which it sets P and N from, and
     ``bake_footprint_in`` (non-zero: the derivatives of a Cycles bake, ruga/glsl/prelude.h), and writes the
     connection flags as explicit ints (GLSL has no bool-to-int conversion). The shader's real-time inputs
-    (emit.glsl.HOST_INPUTS) follow its own: in GLSL the textures are samplers of their own names, which the body
+    (contract.realtime.HOST_INPUTS) follow its own: in GLSL the textures are samplers of their own names, which the body
     macro passes on; OSL takes and ignores them."""
     name = info["name"]
     header = body_header(name)
@@ -247,7 +248,7 @@ def _set_ui(port: Any, p: dict[str, Any], mt: str) -> None:
 
 
 def _add_host_inputs(nd: Any, name: str) -> None:
-    """The shader's real-time inputs (emit.glsl.HOST_INPUTS) on its nodedef, after its own inputs, each in the
+    """The shader's real-time inputs (contract.realtime.HOST_INPUTS) on its nodedef, after its own inputs, each in the
     page of its map ("Map N/Real time")."""
     for host, (kind, default, doc) in HOST_INPUTS.get(name, {}).items():
         port = nd.addInput(host, kind)

@@ -16,7 +16,7 @@ each triangle as Cycles interpolates the attributes.
 
 The maps and masks ruga_wrinklemaps names by file reach its GLSL node as textures (map_textures): this process
 reads each file's full-resolution level with OpenImageIO (EXR, .tx, PNG, ... as the OSL backend reads them), puts
-its channels into the node's real-time inputs (emit.glsl.HOST_INPUTS: a map's first three channels, a bump-slopes
+its channels into the node's real-time inputs (contract.realtime.HOST_INPUTS: a map's first three channels, a bump-slopes
 map's last three, the mask's channel the shader reads) and passes what OSL asks the texture system (the channel
 count, the direction the file records) as their values; the drawing process binds them as 32-bit float textures.
 
@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from ..emit.glsl import HOST_INPUTS
+from ..contract.realtime import HOST_INPUTS
 from ..io.exr import write_exr
 from ..io.usdmesh import read_stage
 from ..site.errors import RugaError

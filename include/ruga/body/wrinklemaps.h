@@ -16,7 +16,7 @@
 // the four maps' parameters gathered into one array per parameter, and writes every output.
 // RUGA_WRINKLEMAPS_SHADE() calls it from the parameters in scope (host/parameters.h). In GLSL, which has no file
 // names, each map arrives as the host's textures (RUGA_MAP_TEXTURE_PARAMS: one tile, no UDIM) with what OSL asks
-// the texture system about its file as inputs (RUGA_MAP_HOST_IN; tools/rugakit/emit/glsl.py, HOST_INPUTS).
+// the texture system about its file as inputs (RUGA_MAP_HOST_IN; HOST_INPUTS in tools/rugakit/contract/realtime.py).
 
 #ifndef RUGA_BODY_WRINKLEMAPS_H
 #define RUGA_BODY_WRINKLEMAPS_H

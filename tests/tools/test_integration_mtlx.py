@@ -199,7 +199,14 @@ def _probe_source(name, iface, genosl_dir):
         else:
             params.append(f"{t} {n} = {_osl_literal(t, p['default'])}")
             call.append(f"vector({n})" if t in ("point", "normal") else n)
-    return (f'#include "vector2.h"\n#include "mx_{name}.osl"\n'
+    # the real-time inputs follow the shader's (the genosl function takes and ignores them): empty textures and
+    # their defaults, with MaterialX's genosl texture type (its generator declares it in every shader it writes)
+    host = HOST_INPUTS.get(name, {})
+    last = sum(not p["output"] for p in iface)
+    call[last:last] = ['textureresource("", "")' if kind == "filename" else repr(default)
+                       for kind, default, _ in host.values()]
+    texture_type = "struct textureresource { string filename; string colorspace; };\n" if host else ""
+    return (f'#include "vector2.h"\n{texture_type}#include "mx_{name}.osl"\n'
             f"shader probe_mx_{name}(\n    " + ",\n    ".join(params) + ")\n{\n"
             + "\n".join(c[0] for c in copy) + f"\n    mx_{name}({', '.join(call)});\n"
             + "\n".join(c[1] for c in copy) + "\n}\n")

@@ -29,7 +29,9 @@
 //
 // ruga_microstructure_shade() takes the shader's inputs and outputs in the structs below, whose fields carry the
 // parameters' names (shaders/ruga_microstructure.osl documents each), and writes every output.
-// RUGA_MICROSTRUCTURE_SHADE() calls it from the parameters in scope (host/parameters.h).
+// RUGA_MICROSTRUCTURE_SHADE() calls it from the parameters in scope (host/parameters.h). In GLSL, which has no file
+// names, the baked height arrives as the host's two textures of it (RUGA_HEIGHT_MAP_TEXTURE_PARAMS: one tile, no
+// UDIM) with its channel count (RUGA_HEIGHT_MAP_HOST_IN; tools/rugakit/contract/realtime.py, HOST_INPUTS).
 
 #ifndef RUGA_BODY_MICROSTRUCTURE_H
 #define RUGA_BODY_MICROSTRUCTURE_H
@@ -47,6 +49,7 @@
 #include "ruga/shading/b2r.h"
 #include "ruga/shading/bump.h"
 #include "ruga/shading/layer.h"
+#include "ruga/shading/maps.h"
 
 // The cell pattern of Eq. 6 and its octaves (pages Cells, Cells.Multifractal; the noise space is
 // ruga_noise_space_inputs).
@@ -113,7 +116,23 @@ struct ruga_microstructure_relief_inputs {
     vector slope_covariance;
     string height_map;
     float height_map_scale;
+#ifdef RUGA_GLSL  // what OSL asks the texture system, from the host (contract.realtime.HOST_INPUTS)
+    int height_map_channels;  // the bound map's channel count, 0 for none
+#endif
 };
+
+// The baked height's real-time inputs: its channel count into the relief inputs, and its textures (GLSL samplers,
+// the host's inputs height_map_image and height_map_image2) as trailing arguments and their declarations among a
+// function's parameters; nothing in OSL, which looks the map up by name.
+#ifdef RUGA_GLSL
+#define RUGA_HEIGHT_MAP_HOST_IN(S) RUGA_IN(S, height_map_channels)
+#define RUGA_HEIGHT_MAP_TEXTURES , height_map_image, height_map_image2
+#define RUGA_HEIGHT_MAP_TEXTURE_PARAMS , sampler2D height_map_image, sampler2D height_map_image2
+#else
+#define RUGA_HEIGHT_MAP_HOST_IN(S)
+#define RUGA_HEIGHT_MAP_TEXTURES
+#define RUGA_HEIGHT_MAP_TEXTURE_PARAMS
+#endif
 
 struct ruga_microstructure_inputs {
     ruga_geometry_inputs geometry;
@@ -245,7 +264,8 @@ void ruga_micro_octave(int k, ruga_micro_octave_setup os, ruga_microstructure_ce
     cs.soft_k = 2.0 * cs.sig_k * os.profile;
 }
 
-void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_microstructure_outputs out)
+void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_microstructure_outputs out
+                               RUGA_HEIGHT_MAP_TEXTURE_PARAMS)
 {
     ruga_microstructure_cell_inputs cl = in.cells;
     ruga_microstructure_distortion_inputs dis = in.distortion;
@@ -442,24 +462,31 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
     out.layer.height = in.layer.base_height + out.micro_height;
     vector dmicro = keep * (A * dcells - pd * dpore);  // (Dx, Dy) of micro_height
 
-    // A baked height (b2r.h: the moments of a bump-slopes texture, filtered by texture() over the footprint):
-    // its mean joins the relief, its resolved slope (per UV unit) the bump, its unresolved slope covariance
-    // (per UV unit squared) the bump-to-roughness below; scaled by the map's scale and flattened like the relief.
+    // A baked height (maps.h: the moments of a bump-slopes texture, filtered over the footprint): its mean joins
+    // the relief, its resolved slope (per UV unit) the bump, its unresolved slope covariance (per UV unit squared)
+    // the bump-to-roughness below; scaled by the map's scale and flattened like the relief. OSL reads the file by
+    // name; GLSL the host's textures of it, of height_map_channels channels (0: none bound).
     float map_h = 0.0, map_k = keep * rel.height_map_scale;
     vector map_slope = vector(0);
     ruga_sym2 map_cov = ruga_sym2_make(0, 0, 0);
     int have_map = 0;
-#ifndef RUGA_GLSL  // a texture by file name (OSL's texture()); in GLSL the baked height is not read
-    if (rel.height_map != "") {
-        have_map = ruga_moments_lookup(rel.height_map, uvp, 0.0, map_h, map_slope, map_cov) && isfinite(map_k);
-        if (have_map) {
+#ifdef RUGA_GLSL
+    int given = int(rel.height_map_channels > 0);
+    int read = given != 0 ? ruga_moments_lookup(height_map_image, height_map_image2, rel.height_map_channels, uvp,
+                                                map_h, map_slope, map_cov) : 0;
+#else
+    int given = rel.height_map != "";
+    int read = given ? ruga_moments_lookup(rel.height_map, uvp, 0.0, map_h, map_slope, map_cov) : 0;
+#endif
+    if (given != 0) {
+        have_map = int(read != 0 && isfinite(map_k));
+        if (have_map != 0) {
             out.micro_height += map_k * map_h;
             out.layer.height = in.layer.base_height + out.micro_height;
         } else
             warning("ruga_microstructure: height_map \"%s\" cannot be read as a texture (or its scale is not "
                     "finite); no baked height", rel.height_map);
     }
-#endif
 
     // The bump from the analytic screen derivatives of micro_height, mapped to st derivatives, plus the layer
     // below's (its height_gradient when connected, else Dx/Dy of base_height), onto the deformed surface (layer.h).
@@ -526,10 +553,11 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
         RUGA_IN(ruga_in.relief, micro_amplitude) RUGA_IN(ruga_in.relief, wrinkle_amount) \
         RUGA_IN(ruga_in.relief, wrinkle_flattening) RUGA_IN(ruga_in.relief, slope_covariance) \
         RUGA_IN(ruga_in.relief, height_map) RUGA_IN(ruga_in.relief, height_map_scale) \
+        RUGA_HEIGHT_MAP_HOST_IN(ruga_in.relief) \
         RUGA_LAYER_IN(ruga_in.layer) \
         RUGA_IN(ruga_in, filter_width) \
         ruga_microstructure_outputs ruga_out; \
-        ruga_microstructure_shade(ruga_in, ruga_out); \
+        ruga_microstructure_shade(ruga_in, ruga_out RUGA_HEIGHT_MAP_TEXTURES); \
         RUGA_LAYER_OUT(ruga_out.layer) \
         RUGA_OUT(ruga_out, micro_height) RUGA_OUT(ruga_out, cells) \
         RUGA_BINDING_OUT(ruga_out.binding) \

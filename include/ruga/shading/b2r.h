@@ -71,35 +71,6 @@ void ruga_b2r(float r0, ruga_sym2 C, vector T, vector B, output float roughness,
     direction = dl > 0.0 ? d / dl : T;
 }
 
-#ifndef RUGA_GLSL  // a texture by file name: OSL's texture(); GLSL reads textures through MaterialX image nodes
-// Slope moments from a bumpslopes texture (tools/ruga b2r: channels h, dh/du, dh/dv, dh/du^2, dh/dv^2,
-// dh/du dh/dv, per UV unit, v = 1 - t) at st, filtered over the shader's footprint (texture() takes it from
-// the derivatives of st; `blur` widens it). Returns 0 when the file is missing or unreadable (all outputs 0).
-// mean_st = (E[h_s], E[h_t]) is the resolved slope (for the bump); cov_st the unresolved slope covariance.
-int ruga_moments_lookup(string file, point st, float blur, output float h, output vector mean_st,
-                        output ruga_sym2 cov_st)
-{
-    h = 0.0;
-    mean_st = vector(0);
-    cov_st = ruga_sym2_make(0, 0, 0);
-    if (file == "")
-        return 0;
-    int exists = 0;
-    gettextureinfo(file, "exists", exists);
-    if (!exists)
-        return 0;
-    float s = st[0], t = 1.0 - st[1];
-    color m1 = texture(file, s, t, "firstchannel", 0, "wrap", "periodic", "blur", blur);
-    color m2 = texture(file, s, t, "firstchannel", 3, "wrap", "periodic", "blur", blur);
-    h = m1[0];
-    float hu = m1[1], hv = m1[2];
-    mean_st = vector(hu, -hv, 0);  // v points down the image: h_t = -h_v
-    cov_st = ruga_sym2_make(max(m2[0] - hu * hu, 0.0), -(m2[2] - hu * hv), max(m2[1] - hv * hv, 0.0));
-    return 1;
-}
-
-#endif
-
 // Tangent-frame covariance from a parameter-space one: C_ij = p_i^T C_st p_j with p = ruga_pullback_st(e_i).
 ruga_sym2 ruga_cov_st_to_frame(ruga_sym2 c, vector pT, vector pB)
 {

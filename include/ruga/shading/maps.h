@@ -1,15 +1,16 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Copyright Contributors to the Ruga Project.
 //
-// Authored maps at a shading point (ruga_wrinklemaps): filtered texture lookups of a height map (its height,
-// resolved slope and, from a bump-slopes texture, the unresolved slope covariance), a tangent-space normal map
-// (its slope) or a mask. OSL looks a map up by its file name: a name holding <UDIM> is resolved here to the tile
-// 1001 + floor(u) + 10 floor(v) of st, looked up at st's fraction in that tile (clamped: no bleeding across
-// tiles), the Mari convention, so every renderer reads the same tile whatever its texture system does with the
-// token. GLSL has no file names: the host binds each map's textures as samplers and passes what OSL asks the
-// texture system (the channel count, the recorded direction) as inputs, one tile wrapped periodically
-// (ruga/glsl/texture.h). The decoding of what a lookup returns (ruga_map_normal_slope, ruga_map_moments) is
-// shared.
+// Authored and baked maps at a shading point (ruga_wrinklemaps' maps, ruga_microstructure's height_map): filtered
+// texture lookups of a height map (its height, resolved slope and, from a bump-slopes texture, the unresolved
+// slope covariance), a tangent-space normal map (its slope) or a mask. OSL looks a map up by its file name: a name
+// holding <UDIM> is resolved here to the tile 1001 + floor(u) + 10 floor(v) of st, looked up at st's fraction in
+// that tile (clamped: no bleeding across tiles), the Mari convention, so every renderer reads the same tile
+// whatever its texture system does with the token. GLSL has no file names: the host binds each map's textures as
+// samplers and passes what OSL asks the texture system (the channel count, the recorded direction) as inputs, one
+// tile wrapped periodically (ruga/glsl/texture.h). The decoding of what a lookup returns (ruga_map_normal_slope,
+// ruga_map_moments) is shared. A baked height (ruga_moments_lookup: ruga_microstructure's height_map, one periodic
+// tile, no UDIM) is looked up by name in OSL and through ruga_map_sample's textures in GLSL.
 
 #ifndef RUGA_SHADING_MAPS_H
 #define RUGA_SHADING_MAPS_H
@@ -87,6 +88,17 @@ float ruga_mask_sample(sampler2D mask, int bound, int channel, point st)
     ruga_texture(mask, vec2(st[0], 1.0 - st[1]), px, py, c, c_ds, c_dt);
     return clamp(c[clamp(channel, 0, 3)], 0.0, 1.0);
 }
+
+// A baked height's bump-slopes map (ruga_microstructure's height_map, tools/ruga b2r: six channels, the host's
+// `image` its first three, `image2` its last three) at st, as the OSL ruga_moments_lookup below: height, resolved
+// slope and unresolved slope covariance per UV unit. `channels` is the bound map's channel count; returns 0 (all
+// outputs 0) unless it is six or more, the count whose moments OSL's lookup decodes.
+int ruga_moments_lookup(sampler2D image, sampler2D image2, int channels, point st, output float h,
+                        output vector mean_st, output ruga_sym2 cov_st)
+{
+    return ruga_map_sample(image, image2, channels >= 6 ? channels : 0, RUGA_MAP_HEIGHT, st, vector(0), vector(0), h,
+                           mean_st, cov_st);
+}
 #else
 
 // The file of st's UDIM tile and the lookup coordinates in it (t = 1 - v: OIIO's t runs down the image);
@@ -163,6 +175,30 @@ float ruga_mask_sample(string file, int channel, point st)
         return 0.0;
     float m = texture(f, s, t, "firstchannel", clamp(channel, 0, 3), "wrap", wrap);
     return clamp(m, 0.0, 1.0);
+}
+
+// Slope moments from a bump-slopes texture (tools/ruga b2r: channels h, dh/du, dh/dv, dh/du^2, dh/dv^2,
+// dh/du dh/dv, per UV unit, v = 1 - t) at st, filtered over the shader's footprint (texture() takes it from
+// the derivatives of st; `blur` widens it), decoded by ruga_map_moments. Returns 0 when the file is missing or
+// unreadable (all outputs 0). mean_st = (E[h_s], E[h_t]) is the resolved slope (for the bump); cov_st the
+// unresolved slope covariance.
+int ruga_moments_lookup(string file, point st, float blur, output float h, output vector mean_st,
+                        output ruga_sym2 cov_st)
+{
+    h = 0.0;
+    mean_st = vector(0);
+    cov_st = ruga_sym2_make(0, 0, 0);
+    if (file == "")
+        return 0;
+    int exists = 0;
+    gettextureinfo(file, "exists", exists);
+    if (!exists)
+        return 0;
+    float s = st[0], t = 1.0 - st[1];
+    color m1 = texture(file, s, t, "firstchannel", 0, "wrap", "periodic", "blur", blur);
+    color m2 = texture(file, s, t, "firstchannel", 3, "wrap", "periodic", "blur", blur);
+    ruga_map_moments(m1, m2, h, mean_st, cov_st);
+    return 1;
 }
 
 #endif  // RUGA_GLSL

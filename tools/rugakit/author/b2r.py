@@ -12,7 +12,7 @@ Conventions: derivatives are per UV unit (``--uvslopes_scale 1``, central differ
 and v pointing DOWN the image (OIIO's texture t, i.e. v = 1 - st.t); heights are in the height map's units
 (scene units for Ruga's bakes) times ``--scale``. Mip filtering averages the moments, so at any footprint
 Cov[dh] = E[dh dh^T] - E[dh] E[dh]^T is the slope covariance the footprint did not resolve; the shaders read it
-with ``ruga_moments_lookup`` (include/ruga/shading/b2r.h).
+with ``ruga_moments_lookup`` (include/ruga/shading/maps.h).
 """
 
 from __future__ import annotations

@@ -27,11 +27,12 @@ and ``bake_footprint`` after ND_<name>'s inputs (this one left 0 by the nodegrap
 MaterialX's standard position and normal nodes in object space (the space the OSL binding compares P and the rest
 pose in). The internal node's inputs all pass through from the graph's interface (``interfacename``).
 
-GLSL has no texture lookup by file name either: a shader that reads files by name (ruga_wrinklemaps' maps and
-masks) takes its textures as ``filename`` inputs of their own, which GLSL samples, with what OSL asks its texture
-system about each file as plain inputs beside them (contract.realtime.HOST_INPUTS: the channel count, the direction the file
-records, whether a mask is bound). They are inputs of ND_<name> (after the shader's, so a real-time host binds them
-on the public node; OSL reads the files by name and ignores them) and pass through the nodegraph like the others.
+GLSL has no texture lookup by file name either: a shader that reads files by name (ruga_wrinklemaps' maps and masks,
+ruga_microstructure's baked height) takes its textures as ``filename`` inputs of their own, which GLSL samples, with
+what OSL asks its texture system about each file as plain inputs beside them (contract.realtime.HOST_INPUTS: the
+channel count, the direction the file records, whether a mask is bound). They are inputs of ND_<name> (after the
+shader's, so a real-time host binds them on the public node; OSL reads the files by name and ignores them) and pass
+through the nodegraph like the others.
 """
 
 from __future__ import annotations

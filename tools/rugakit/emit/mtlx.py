@@ -58,7 +58,7 @@ from typing import Any
 
 from ..contract.command import module_main
 from ..contract.network import layer_connections, network_order
-from ..contract.realtime import HOST_INPUTS
+from ..contract.realtime import HOST_FOLDERS, HOST_INPUTS
 from ..io.atomic import atomic_output
 from ..site.bpyenv import ensure_bpy_site
 from ..site.errors import RugaError
@@ -249,13 +249,13 @@ def _set_ui(port: Any, p: dict[str, Any], mt: str) -> None:
 
 def _add_host_inputs(nd: Any, name: str) -> None:
     """The shader's real-time inputs (contract.realtime.HOST_INPUTS) on its nodedef, after its own inputs, each in the
-    page of its map ("Map N/Real time")."""
+    page of its file parameter (contract.realtime.HOST_FOLDERS: "Map N/Real time", "Layering/Baked/Real time")."""
     for host, (kind, default, doc) in HOST_INPUTS.get(name, {}).items():
         port = nd.addInput(host, kind)
         port.setValueString(str(default))
         port.setIsUniform(True)
         port.setDocString(doc)
-        port.setAttribute("uifolder", f"Map {host[3]}/Real time")
+        port.setAttribute("uifolder", HOST_FOLDERS[name][host])
 
 
 def _escape_attributes(xml: str) -> str:

@@ -262,7 +262,7 @@ def test_glsl_backend_refuses_what_it_does_not_do(tmp_path):
     assert proc.returncode != 0 and "no genglsl implementation" in proc.stderr
     proc = ruga("bake", "--backend", "glsl", "--shader", "ruga_microstructure", "plane_uniaxial_compress",
                 "--no-param-check", "--param", f"height_map={tmp_path}/none.exr", "-o", f"height={out}/h.exr")
-    assert proc.returncode != 0 and "a file name is read by the OSL backend only" in proc.stderr
+    assert proc.returncode != 0 and "no such file" in proc.stderr  # the baked height is bound: its file must exist
     proc = ruga("bake", "--backend", "glsl", "--shader", "ruga_wrinkles", "plane_uniaxial_compress",
                 "--udim", "auto", "-o", f"height={out}/h_<UDIM>.exr")
     assert proc.returncode != 0 and "--udim is not supported" in proc.stderr

@@ -14,15 +14,16 @@ strain, contract.wiring.PRIMVAR_INPUTS: every mesh's point attributes of those n
 triangle corner holding its vertex's value, and reach the inputs as vertex streams (glsluv), interpolated across
 each triangle as Cycles interpolates the attributes.
 
-The maps and masks ruga_wrinklemaps names by file reach its GLSL node as textures (map_textures): this process
-reads each file's full-resolution level with OpenImageIO (EXR, .tx, PNG, ... as the OSL backend reads them), puts
-its channels into the node's real-time inputs (contract.realtime.HOST_INPUTS: a map's first three channels, a bump-slopes
-map's last three, the mask's channel the shader reads) and passes what OSL asks the texture system (the channel
-count, the direction the file records) as their values; the drawing process binds them as 32-bit float textures.
+The maps and masks ruga_wrinklemaps names by file, and ruga_microstructure's baked height (height_map), reach
+their GLSL nodes as textures (map_textures): this process reads each file's full-resolution level with OpenImageIO
+(EXR, .tx, PNG, ... as the OSL backend reads them), puts its channels into the node's real-time inputs
+(contract.realtime.HOST_INPUTS: a map's first three channels, a bump-slopes map's last three, the mask's channel
+the shader reads) and passes what OSL asks the texture system (the channel count, the direction the file records)
+as their values; the drawing process binds them as 32-bit float textures.
 
-Refused, saying so: --frames, --udim, --scheduler and --png, the coverage output, a map or mask holding <UDIM>
-(one texture per map here) and a texture by file name that has no real-time input (ruga_microstructure's
-height_map).
+Refused, saying so: --frames, --udim, --scheduler and --png, the coverage output, a map, mask or baked height
+holding <UDIM> (one texture per map here), a missing file, a baked height of fewer than six channels (GLSL reads it
+as a bump-slopes map only) and a texture by file name that has no real-time input.
 """
 
 from __future__ import annotations
@@ -48,6 +49,9 @@ from .mapcheck import read_texture
 
 #: the file metadata a map's direction is recorded in (tools/ruga wrinklemap), as the shader reads it
 ANGLE_ATTRIBUTE = "ruga:compression_angle"
+#: the shaders whose map GLSL reads only as a bump-slopes texture (ruga_moments_lookup: six channels, the count
+#: whose moments the OSL lookup decodes; a file of fewer is refused rather than dropped)
+BUMP_SLOPES_ONLY = ("ruga_microstructure",)
 
 
 def library_dir() -> str:
@@ -83,17 +87,22 @@ def _texture_file(name: str, value: str) -> np.ndarray:
 
 
 def map_textures(shader: str, params: dict[str, Any]) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """The shader's values with each map and mask file it names (mapN, mapN_mask) replaced by its real-time
-    inputs (module doc), and the textures to bind to them: (values, {input: (height, width, 3) float32})."""
+    """The shader's values with each map and mask file it names (ruga_wrinklemaps' mapN and mapN_mask,
+    ruga_microstructure's height_map: each file parameter with an ``<name>_image`` real-time input) replaced by its
+    real-time inputs (module doc), and the textures to bind to them: (values, {input: (height, width, 3) float32})."""
     host = HOST_INPUTS.get(shader, {})
     values, textures = dict(params), {}
     for name in (k[:-len("_image")] for k in host if k.endswith("_image") and not k.endswith("_mask_image")):
         if params.get(name):
             pixels, angle = _texture_file(name, str(params[name]))
+            if shader in BUMP_SLOPES_ONLY and pixels.shape[2] < 6:
+                raise RugaError(f"--param {name}={params[name]}: {pixels.shape[2]} channels; --backend glsl reads "
+                                f"{name} as a bump-slopes map (6 channels: tools/ruga b2r)")
             pad = np.zeros(pixels.shape[:2] + (max(0, 6 - pixels.shape[2]),), np.float32)
             channels = np.concatenate([pixels, pad], axis=2)
-            values.update({name: "", f"{name}_channels": pixels.shape[2],
-                           f"{name}_angle_recorded": int(angle is not None), f"{name}_recorded_angle": angle or 0.0})
+            facts = {f"{name}_channels": pixels.shape[2], f"{name}_angle_recorded": int(angle is not None),
+                     f"{name}_recorded_angle": angle or 0.0}
+            values.update({name: "", **{k: v for k, v in facts.items() if k in host}})
             textures[f"{name}_image"] = channels[..., :3]
             textures[f"{name}_image2"] = channels[..., 3:6]
         mask = f"{name}_mask"

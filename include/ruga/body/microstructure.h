@@ -484,8 +484,9 @@ void ruga_microstructure_shade(ruga_microstructure_inputs in, output ruga_micros
             out.micro_height += map_k * map_h;
             out.layer.height = in.layer.base_height + out.micro_height;
         } else
-            warning("ruga_microstructure: height_map \"%s\" cannot be read as a texture (or its scale is not "
-                    "finite); no baked height", rel.height_map);
+            warning("ruga_microstructure: height_map \"%s\" cannot be read as a bump-slopes texture (missing, "
+                    "unreadable, fewer than six channels, or its scale is not finite); no baked height",
+                    rel.height_map);
     }
 
     // The bump from the analytic screen derivatives of micro_height, mapped to st derivatives, plus the layer

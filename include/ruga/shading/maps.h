@@ -179,9 +179,9 @@ float ruga_mask_sample(string file, int channel, point st)
 
 // Slope moments from a bump-slopes texture (tools/ruga b2r: channels h, dh/du, dh/dv, dh/du^2, dh/dv^2,
 // dh/du dh/dv, per UV unit, v = 1 - t) at st, filtered over the shader's footprint (texture() takes it from
-// the derivatives of st; `blur` widens it), decoded by ruga_map_moments. Returns 0 when the file is missing or
-// unreadable (all outputs 0). mean_st = (E[h_s], E[h_t]) is the resolved slope (for the bump); cov_st the
-// unresolved slope covariance.
+// the derivatives of st; `blur` widens it), decoded by ruga_map_moments. Returns 0 when the file is missing,
+// unreadable or has fewer than six channels (all outputs 0). mean_st = (E[h_s], E[h_t]) is the resolved slope
+// (for the bump); cov_st the unresolved slope covariance.
 int ruga_moments_lookup(string file, point st, float blur, output float h, output vector mean_st,
                         output ruga_sym2 cov_st)
 {
@@ -190,9 +190,9 @@ int ruga_moments_lookup(string file, point st, float blur, output float h, outpu
     cov_st = ruga_sym2_make(0, 0, 0);
     if (file == "")
         return 0;
-    int exists = 0;
+    int exists = 0, nch = 0;
     gettextureinfo(file, "exists", exists);
-    if (!exists)
+    if (!exists || !gettextureinfo(file, "channels", nch) || nch < 6)
         return 0;
     float s = st[0], t = 1.0 - st[1];
     color m1 = texture(file, s, t, "firstchannel", 0, "wrap", "periodic", "blur", blur);

@@ -127,7 +127,8 @@ def check_microstructure_layers_roughness(ctx):
 def check_microstructure_baked_height(ctx):
     """ruga_microstructure's Baked Height (a bump-slopes texture, its procedural relief off): the sinusoid's
     height and slope where the pixel resolves it (the bump normal tilts by the analytic slope), its slope
-    variance as analytic roughness and anisotropy where it does not; a missing map warns and changes nothing."""
+    variance as analytic roughness and anisotropy where it does not; a missing map, or a one-channel one, warns
+    and changes nothing."""
     tex = _moments(ctx, "sin_micro", _sinusoid(1024))
     off = {"micro_amplitude": 0.0, "pore_depth": 0.0, "base_roughness": R0}
     var = (2 * np.pi * K * A / 0.1) ** 2 / 2
@@ -164,6 +165,12 @@ def check_microstructure_baked_height(ctx):
     proc = ctx.bake("map_missing", "plane_rest", ["height", "roughness"], res=[8, 8], shader="ruga_microstructure",
                     params=dict(off, height_map=missing), args=["--verbose", "--no-param-check"])
     assert f'height_map "{missing}" cannot be read' in proc.stdout + proc.stderr, "no warning for a missing map"
+    # a plain one-channel height (the map's own source) is not a bump-slopes texture: the same warning, no effect
+    plain = os.path.join(ctx.out_dir, "sin_micro.exr")
+    proc = ctx.bake("map_plain", "plane_rest", ["height", "roughness"], res=[8, 8], shader="ruga_microstructure",
+                    params=dict(off, height_map=plain), args=["--verbose"])
+    assert f'height_map "{plain}" cannot be read' in proc.stdout + proc.stderr, "no warning for a one-channel map"
     ctx.bake("map_none", "plane_rest", ["height", "roughness"], res=[8, 8], shader="ruga_microstructure", params=off)
     for o in ("height", "roughness"):
         assert np.array_equal(ctx.images[f"map_missing.{o}"], ctx.images[f"map_none.{o}"]), f"missing map changed {o}"
+        assert np.array_equal(ctx.images[f"map_plain.{o}"], ctx.images[f"map_none.{o}"]), f"one-channel map changed {o}"

@@ -21,6 +21,7 @@ import tempfile
 
 import numpy as np
 
+from ..contract.wiring import MAP_ANGLE_ATTRIBUTE
 from ..io.exr import write_exr
 from ..render.bake import (add_common_arguments, add_res_argument, check_output_dir, parse_res, parse_udim, prepare,
                            tile_path)
@@ -97,13 +98,13 @@ def run(args: argparse.Namespace) -> int:
         baked[t] = (session.bake("height", w, h, t)[..., 0], covered)
     angle = dominant_angle(np.concatenate([b[0] for b in baked.values()], axis=1),
                            np.concatenate([b[1] for b in baked.values()], axis=1))
-    attrs = {"ruga:compression_angle": angle, "ruga:scene": os.path.basename(scene), "ruga:frame": args.frame}
+    attrs = {MAP_ANGLE_ATTRIBUTE: angle, "ruga:scene": os.path.basename(scene), "ruga:frame": args.frame}
     for t, (height, _) in baked.items():
         out = tile_path(args.out, t)
         keep = os.path.splitext(out)[0] + ".height.exr"
         with tempfile.TemporaryDirectory(prefix="ruga-wrinklemap-") as tmp:
             exr = keep if args.keep_height else os.path.join(tmp, "height.exr")
-            write_exr(exr, height[..., None], {"ruga:compression_angle": f"{angle:.4f}"})
+            write_exr(exr, height[..., None], {MAP_ANGLE_ATTRIBUTE: f"{angle:.4f}"})
             make_moments(exr, out, attributes=attrs)
         print(out)
     print(f"ruga wrinklemap: compression angle {angle:.1f} degrees (ruga:compression_angle)", file=sys.stderr)

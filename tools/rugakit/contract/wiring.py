@@ -42,6 +42,9 @@ STRAIN_CURVATURE = "strain_curvature"  # optional with them
 STRAIN_NAMES = STRAIN_TENSOR + (STRAIN_CURVATURE,)
 #: Every attribute bound to the input of its name (Fac into a float input, Vector into a vector one).
 PRIMVAR_INPUTS = MASK_NAMES + STRAIN_NAMES
+#: The file metadata a wrinkle map's compression direction is recorded in (degrees; tools/ruga wrinklemap writes it,
+#: ruga_wrinklemaps reads it with mapN_direction = map).
+MAP_ANGLE_ATTRIBUTE = "ruga:compression_angle"
 #: Cycles' Principled BSDF: alpha_v / alpha_u = 1 - ANISO_SCALE * Anisotropic (docs/b2r.md).
 ANISO_SCALE = 0.9
 

@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..contract.realtime import HOST_INPUTS
+from ..contract.wiring import MAP_ANGLE_ATTRIBUTE
 from ..io.exr import write_exr
 from ..io.usdmesh import read_stage
 from ..site.errors import RugaError
@@ -47,8 +48,6 @@ from .glsluv import PRIMVAR_KEY
 from .harness import Session
 from .mapcheck import read_texture
 
-#: the file metadata a map's direction is recorded in (tools/ruga wrinklemap), as the shader reads it
-ANGLE_ATTRIBUTE = "ruga:compression_angle"
 #: the shaders whose map GLSL reads only as a bump-slopes texture (ruga_moments_lookup: six channels, the count
 #: whose moments the OSL lookup decodes; a file of fewer is refused rather than dropped)
 BUMP_SLOPES_ONLY = ("ruga_microstructure",)
@@ -83,7 +82,7 @@ def _texture_file(name: str, value: str) -> np.ndarray:
                         "name stands for several (the OSL backend reads UDIM maps)")
     if not os.path.isfile(value):
         raise RugaError(f"--param {name}={value}: no such file {value}")
-    return read_texture(value, ANGLE_ATTRIBUTE)
+    return read_texture(value, MAP_ANGLE_ATTRIBUTE)
 
 
 def map_textures(shader: str, params: dict[str, Any]) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
